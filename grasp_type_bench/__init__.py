@@ -1,0 +1,32 @@
+"""grasp-type-bench: a MuJoCo benchmark for multi-fingered grasp planning with grasp types.
+
+Reproduces Lu & Hermans, "Modeling Grasp Type Improves Learning-Based Grasp Planning"
+(RA-L 2019) in simulation: an Allegro hand on a KUKA LBR4 arm, YCB objects, a Kinect-v2-like
+depth camera, Gymnasium environments, the paper's planners and a benchmark runner.
+"""
+
+from __future__ import annotations
+
+from grasp_type_bench.errors import (
+    AssetNotFoundError,
+    ConfigError,
+    GraspTypeBenchError,
+    InvalidActionError,
+    ModelCompileError,
+    SegmentationError,
+)
+from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AssetNotFoundError",
+    "ConfigError",
+    "GraspType",
+    "GraspTypeBenchError",
+    "InvalidActionError",
+    "ModelCompileError",
+    "SegmentationError",
+    "__version__",
+    "parse_grasp_type",
+]

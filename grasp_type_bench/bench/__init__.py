@@ -1,0 +1,1 @@
+"""bench stage of grasp-type-bench."""

@@ -1,0 +1,1 @@
+"""learning stage of grasp-type-bench."""

@@ -1,0 +1,1 @@
+"""planners stage of grasp-type-bench."""
