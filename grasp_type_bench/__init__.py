@@ -7,6 +7,15 @@ depth camera, Gymnasium environments, the paper's planners and a benchmark runne
 
 from __future__ import annotations
 
+import os as _os
+import sys as _sys
+
+# Headless by default: on Linux without a display, render through EGL (Mesa or NVIDIA). Must be
+# set before mujoco/dm_control pick a GL backend; an explicit MUJOCO_GL always wins.
+if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY"):
+    _os.environ.setdefault("MUJOCO_GL", "egl")
+    _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
+
 from grasp_type_bench.errors import (
     AssetNotFoundError,
     ConfigError,

@@ -18,6 +18,8 @@ import numpy as np
 
 __all__ = [
     "ARM_ACTUATORS",
+    "ARM_BODIES",
+    "ARM_PREFIX",
     "ARM_JOINTS",
     "ARM_HOME_QPOS",
     "ARM_PARK_QPOS",
@@ -31,6 +33,7 @@ __all__ = [
     "HAND_BODIES",
     "HAND_JOINTS",
     "HAND_JOINT_LIMITS",
+    "HAND_PREFIX",
     "HAND_ROOT_BODY",
     "MOCAP_BODY",
     "OBJECT_BODY",
@@ -50,30 +53,38 @@ __all__ = [
 
 FINGERS: tuple[str, ...] = ("index", "middle", "ring", "thumb")
 
-#: The 16 hand joints in Allegro order (index 0-3, middle 4-7, ring 8-11, thumb 12-15).
-HAND_JOINTS: tuple[str, ...] = tuple(f"{f}_j{k}" for f in FINGERS for k in range(4))
-#: One position actuator per hand joint, same order.
-HAND_ACTUATORS: tuple[str, ...] = tuple(f"act_{j}" for j in HAND_JOINTS)
-#: Hand link bodies, ``<finger>_link<k>`` with k = joint index within the finger.
-HAND_BODIES: tuple[str, ...] = ("palm", *(f"{f}_link{k}" for f in FINGERS for k in range(4)))
-#: Distal links (the fingertip sphere belongs to them): contact here only = precision.
-DISTAL_BODIES: tuple[str, ...] = tuple(f"{f}_link3" for f in FINGERS)
-FINGERTIP_GEOMS: tuple[str, ...] = tuple(f"{f}_tip" for f in FINGERS)
-FINGERTIP_SITES: tuple[str, ...] = tuple(f"{f}_tip" for f in FINGERS)
+#: Name prefixes given when the robot MJCF files are attached into the scene (MjSpec.attach).
+HAND_PREFIX = "hand/"
+ARM_PREFIX = "lbr4/"
 
-PALM_BODY = "palm"
+#: The 16 hand joints in Allegro order (index 0-3, middle 4-7, ring 8-11, thumb 12-15).
+HAND_JOINTS: tuple[str, ...] = tuple(f"{HAND_PREFIX}{f}_j{k}" for f in FINGERS for k in range(4))
+#: One position actuator per hand joint, same order and same names as the joints.
+HAND_ACTUATORS: tuple[str, ...] = HAND_JOINTS
+#: Hand link bodies, ``<finger>_link<k>`` with k = joint index within the finger.
+HAND_BODIES: tuple[str, ...] = (
+    f"{HAND_PREFIX}palm",
+    *(f"{HAND_PREFIX}{f}_link{k}" for f in FINGERS for k in range(4)),
+)
+#: Distal links (the fingertip sphere belongs to them): contact here only = precision.
+DISTAL_BODIES: tuple[str, ...] = tuple(f"{HAND_PREFIX}{f}_link3" for f in FINGERS)
+FINGERTIP_GEOMS: tuple[str, ...] = tuple(f"{HAND_PREFIX}{f}_tip" for f in FINGERS)
+FINGERTIP_SITES: tuple[str, ...] = FINGERTIP_GEOMS
+
+PALM_BODY = f"{HAND_PREFIX}palm"
 #: The grasp frame. Axes are the Allegro URDF palm_link axes: +x out of the palm's inner face
 #: (the approach direction), +y toward the index finger and thumb, +z toward the fingertips.
 #: Origin: the centre of the palm's inner face. Every palm pose in actions and plans is this site's.
-PALM_SITE = "palm_grasp"
+PALM_SITE = f"{HAND_PREFIX}palm_grasp"
 #: The body the hand hangs from: the arm's flange (arm variant) or the mocap body (floating).
 HAND_ROOT_BODY = "hand_mount"
 MOCAP_BODY = "hand_mocap"
 
 #: The 7 LBR4 joints, base to flange (KUKA A1, A2, E1, A3, A4, A5, A6).
-ARM_JOINTS: tuple[str, ...] = tuple(f"lbr4_j{k}" for k in range(7))
-ARM_ACTUATORS: tuple[str, ...] = tuple(f"act_{j}" for j in ARM_JOINTS)
-FLANGE_SITE = "lbr4_flange"
+ARM_JOINTS: tuple[str, ...] = tuple(f"{ARM_PREFIX}j{k}" for k in range(7))
+ARM_ACTUATORS: tuple[str, ...] = ARM_JOINTS
+ARM_BODIES: tuple[str, ...] = tuple(f"{ARM_PREFIX}link{k}" for k in range(8))
+FLANGE_SITE = f"{ARM_PREFIX}flange"
 
 TABLE_BODY = "table"
 TABLE_GEOM = "table_top"
@@ -89,8 +100,9 @@ _FACTS = Path(__file__).resolve().parent.parent / "assets" / "robots" / "allegro
 
 @cache
 def _hand_limits() -> np.ndarray:
-    data = json.loads(_FACTS.read_text())
-    return np.array([data["urdf_limits"][j] for j in HAND_JOINTS], dtype=np.float64)
+    data = json.loads(_FACTS.read_text())["urdf_limits"]
+    names = [f"{f}_j{k}" for f in FINGERS for k in range(4)]
+    return np.array([data[j] for j in names], dtype=np.float64)
 
 
 #: (16, 2) URDF joint limits [rad], Allegro order.
@@ -117,7 +129,7 @@ PRESHAPE_PLANNING_LIMITS: np.ndarray = _planning_limits()
 #: away from the robot) and 0.9125 m wide (along world y).
 TABLE_TOP_Z = 0.59
 TABLE_SIZE = (0.61, 0.9125)
-TABLE_CENTER_XY = (0.75, 0.0)
+TABLE_CENTER_XY = (0.65, 0.0)
 
 #: Arm configuration the paper's code starts from (lbr4_facts.json), [rad].
 ARM_HOME_QPOS: tuple[float, ...] = (0.000109, -0.173989, 0.000157, 1.046714, 0.000605, -0.000307, 0.0000034)

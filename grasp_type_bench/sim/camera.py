@@ -1,0 +1,90 @@
+"""Metric depth rendering (Kinect-v2-like) with ``mujoco.Renderer``.
+
+``mujoco.Renderer``'s depth is exact against ray casting (FINDINGS.md: p99 error 0.001 mm);
+dm_control's ``Physics.render(depth=True)`` is not, so it is not used. Depth is planar (along the
+optical axis) in metres, float32; pixels with no return or outside the sensor range read 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from grasp_type_bench.sim import constants as C
+from grasp_type_bench.sim.camera_config import CameraConfig
+
+__all__ = ["DepthCamera", "DepthFrame"]
+
+
+@dataclass(frozen=True)
+class DepthFrame:
+    """One depth image with its calibration.
+
+    Attributes:
+        depth: (H, W) float32 planar depth [m]; 0 = invalid.
+        intrinsics: (3, 3) pinhole matrix [px].
+        camera_pose: (4, 4) camera-to-world, OpenCV optical convention (x right, y down, z fwd).
+    """
+
+    depth: np.ndarray
+    intrinsics: np.ndarray
+    camera_pose: np.ndarray
+
+
+class DepthCamera:
+    """Renders the scene's depth camera. Owns a GL context: call :meth:`close` when done.
+
+    Args:
+        model: A model built by :func:`grasp_type_bench.sim.scene.build_model`.
+        config: The camera settings the model was built with.
+    """
+
+    def __init__(self, model: mujoco.MjModel, config: CameraConfig) -> None:
+        self._config = config
+        self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, C.CAMERA)
+        if self._camera_id < 0:
+            raise ValueError(f"model has no camera named {C.CAMERA!r}")
+        self._renderer: mujoco.Renderer | None = mujoco.Renderer(
+            model, height=config.height, width=config.width
+        )
+        self._renderer.enable_depth_rendering()
+        self._intrinsics = config.intrinsics
+        self._intrinsics.setflags(write=False)
+
+    @property
+    def config(self) -> CameraConfig:
+        """The camera settings."""
+        return self._config
+
+    def camera_pose(self, data: mujoco.MjData) -> np.ndarray:
+        """(4, 4) camera-to-world (OpenCV optical frame) from the simulated camera's pose."""
+        pose = np.eye(4)
+        rot = data.cam_xmat[self._camera_id].reshape(3, 3)
+        pose[:3, :3] = rot * np.array([1.0, -1.0, -1.0])  # MuJoCo (x right, y up, z back) -> OpenCV
+        pose[:3, 3] = data.cam_xpos[self._camera_id]
+        return pose
+
+    def render(self, data: mujoco.MjData) -> DepthFrame:
+        """Render depth from the current state (``mj_forward`` must have run)."""
+        if self._renderer is None:
+            raise RuntimeError("DepthCamera was closed")
+        self._renderer.update_scene(data, camera=self._camera_id)
+        depth = np.asarray(self._renderer.render(), dtype=np.float32)
+        invalid = ~np.isfinite(depth) | (depth < self._config.min_range)
+        invalid |= depth > self._config.max_range
+        depth = np.where(invalid, np.float32(0.0), depth)
+        return DepthFrame(depth=depth, intrinsics=self._intrinsics.copy(), camera_pose=self.camera_pose(data))
+
+    def close(self) -> None:
+        """Free the GL context (a renderer alive at exit prints errors under OSMesa)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self) -> DepthCamera:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

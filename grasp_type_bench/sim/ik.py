@@ -1,0 +1,125 @@
+"""Arm inverse kinematics for the palm frame, with dm_control's maintained damped-least-squares
+solver (``dm_control.utils.inverse_kinematics.qpos_from_site_pose``).
+
+The solver has no joint limits, so solutions are checked against the LBR4 limits, and each solve is
+seeded (the previous waypoint's solution, so the arm never flips branch between waypoints; then the
+home configuration as a restart). The solver works on a private copy of the robot-only model so
+it never touches the simulation's state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from dm_control import mujoco as dm_mujoco
+from dm_control.utils import inverse_kinematics as dm_ik
+
+from grasp_type_bench.sim import constants as C
+
+__all__ = ["ArmIK", "IKSolution"]
+
+
+@dataclass(frozen=True)
+class IKSolution:
+    """Result of one IK solve.
+
+    Attributes:
+        qpos: (7,) arm joint angles [rad] (the best found, even on failure).
+        success: Converged within tolerance and inside the joint limits.
+        position_error: Palm position error [m].
+        rotation_error: Palm orientation error [rad].
+    """
+
+    qpos: np.ndarray
+    success: bool
+    position_error: float
+    rotation_error: float
+
+
+class ArmIK:
+    """IK for the palm site of the arm variant's model.
+
+    Args:
+        model: A compiled arm-variant scene (object or not: only robot joints are used).
+        pos_tol: Accepted palm position error [m].
+        rot_tol: Accepted palm orientation error [rad].
+        max_steps: Solver iterations per seed.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        pos_tol: float = 2e-3,
+        rot_tol: float = 0.02,
+        max_steps: int = 100,
+    ) -> None:
+        self._physics = dm_mujoco.Physics.from_model(dm_mujoco.wrapper.MjModel(model))
+        self._qadr = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
+        self._limits = C.arm_joint_limits()
+        self._pos_tol, self._rot_tol, self._max_steps = pos_tol, rot_tol, max_steps
+        self._cache: dict[tuple[bytes, bytes], IKSolution] = {}
+
+    def _errors(self, pos: np.ndarray, quat: np.ndarray) -> tuple[float, float]:
+        site = self._physics.data.ptr.site(C.PALM_SITE)
+        perr = float(np.linalg.norm(site.xpos - pos))
+        cur = np.zeros(4)
+        mujoco.mju_mat2Quat(cur, site.xmat)
+        rerr = float(2.0 * np.arccos(min(1.0, abs(float(np.dot(cur, quat))))))
+        return perr, rerr
+
+    def solve(
+        self,
+        pos: Sequence[float],
+        quat: Sequence[float],
+        seeds: Sequence[Sequence[float]] = (C.ARM_HOME_QPOS,),
+    ) -> IKSolution:
+        """Arm angles that put the palm site at ``pos`` [m] with orientation ``quat`` (w, x, y, z).
+
+        Seeds are tried in order; the first within-limit converged solution wins. Results are
+        cached per (target, first seed), so a repeated waypoint costs nothing.
+        """
+        target_pos = np.asarray(pos, dtype=np.float64)
+        target_quat = np.asarray(quat, dtype=np.float64)
+        target_quat = target_quat / np.linalg.norm(target_quat)
+        key = (np.concatenate([target_pos, target_quat]).tobytes(), np.asarray(seeds[0]).tobytes())
+        if key in self._cache:
+            return self._cache[key]
+        best: IKSolution | None = None
+        for seed in seeds:
+            sol = self._solve_from(target_pos, target_quat, np.asarray(seed, dtype=np.float64))
+            if sol.success:
+                best = sol
+                break
+            if best is None or sol.position_error < best.position_error:
+                best = sol
+        assert best is not None
+        self._cache[key] = best
+        return best
+
+    def _solve_from(self, pos: np.ndarray, quat: np.ndarray, seed: np.ndarray) -> IKSolution:
+        data = self._physics.data.ptr
+        data.qpos[:] = 0.0
+        data.qpos[self._qadr] = seed
+        result = dm_ik.qpos_from_site_pose(
+            self._physics,
+            C.PALM_SITE,
+            target_pos=pos,
+            target_quat=quat,
+            joint_names=list(C.ARM_JOINTS),
+            tol=1e-10,
+            max_steps=self._max_steps,
+            inplace=True,
+        )
+        qpos = np.array(data.qpos[self._qadr])
+        # wrap revolute angles into (-pi, pi] before the limit check (DLS may wind up)
+        qpos = (qpos + np.pi) % (2 * np.pi) - np.pi
+        data.qpos[self._qadr] = qpos
+        mujoco.mj_kinematics(self._physics.model.ptr, data)
+        perr, rerr = self._errors(pos, quat)
+        within = bool(np.all(qpos >= self._limits[:, 0]) and np.all(qpos <= self._limits[:, 1]))
+        ok = bool(result.success or (perr < self._pos_tol and rerr < self._rot_tol))
+        ok = ok and within and perr < self._pos_tol and rerr < self._rot_tol
+        return IKSolution(qpos=qpos, success=ok, position_error=perr, rotation_error=rerr)

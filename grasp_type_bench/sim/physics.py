@@ -1,0 +1,134 @@
+"""The physics protocol: every simulator setting that decides whether a grasp holds.
+
+Success rates are only comparable at a fixed protocol (REFERENCE.md §8), so the settings live in
+one frozen, hashed place and every result records the hash. The defaults were chosen by the
+experiment in ``benchmarks/bench_grasp_hold.py`` (results in ``docs/physics.md``), starting from the
+settings measured in ``FINDINGS.md``: implicit-fast integration, elliptic friction cones,
+impratio 10, a stiff object contact (solref 4 ms) that wins over the hand's by priority.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+
+from grasp_type_bench.errors import ConfigError
+
+__all__ = ["DEFAULT_PHYSICS", "PhysicsProtocol", "physics_protocol"]
+
+_INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
+_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+
+
+@dataclass(frozen=True)
+class PhysicsProtocol:
+    """Simulator settings for a grasp trial. Frozen; part of every result's provenance.
+
+    Attributes:
+        name: Protocol identifier, bumped with any change (``"v0"``).
+        timestep: Physics step [s].
+        integrator: ``"implicitfast"``, ``"implicit"`` or ``"euler"`` (RK4 diverges with stiff servos).
+        cone: Friction cone, ``"elliptic"`` or ``"pyramidal"`` (pyramidal slipped 10-14 mm).
+        impratio: Ratio of frictional to normal constraint impedance (higher = less slip).
+        noslip_iterations: Post-solve no-slip iterations (0 = off; doubles step cost).
+        solver_iterations: Main constraint-solver iterations.
+        object_condim: Contact dimensionality on object contacts (4 = with torsional friction).
+        object_friction: Sliding, torsional, rolling friction of object contacts [-, m, m].
+        object_solref: Contact time constant and damping ratio for object contacts [s, -].
+        object_solimp: Contact impedance for object contacts.
+        object_priority: Geom priority of object geoms (so their contact parameters win).
+        hand_friction: Sliding friction of the hand's geoms (paper simulation: mu = 1.0).
+    """
+
+    name: str = "v0"
+    timestep: float = 0.002
+    integrator: str = "implicitfast"
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    noslip_iterations: int = 0
+    solver_iterations: int = 100
+    object_condim: int = 4
+    object_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+    object_solref: tuple[float, float] = (0.004, 1.0)
+    object_solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
+    object_priority: int = 1
+    hand_friction: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not 0.0001 <= self.timestep <= 0.01:
+            raise ConfigError(f"timestep must be in [0.0001, 0.01] s, got {self.timestep!r}")
+        if self.integrator not in _INTEGRATORS:
+            raise ConfigError(
+                f"integrator {self.integrator!r} is not supported; valid: {sorted(_INTEGRATORS)}"
+            )
+        if self.cone not in _CONES:
+            raise ConfigError(f"cone {self.cone!r} is not supported; valid: {sorted(_CONES)}")
+        if self.impratio < 1.0:
+            raise ConfigError(f"impratio must be >= 1, got {self.impratio!r}")
+        if self.object_condim not in (1, 3, 4, 6):
+            raise ConfigError(f"object_condim must be one of 1, 3, 4, 6, got {self.object_condim!r}")
+        if self.noslip_iterations < 0 or self.solver_iterations < 1:
+            raise ConfigError(
+                "noslip_iterations must be >= 0 and solver_iterations >= 1, got "
+                f"{self.noslip_iterations!r} and {self.solver_iterations!r}"
+            )
+        for field in ("object_friction", "object_solref", "object_solimp"):
+            object.__setattr__(self, field, tuple(float(v) for v in getattr(self, field)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable form (tuples become lists)."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+
+    def hash(self) -> str:
+        """SHA-256 of the canonical JSON form: equal settings, equal hash."""
+        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()
+
+    def apply_options(self, spec: mujoco.MjSpec) -> None:
+        """Write the global simulator options into a spec."""
+        opt = spec.option
+        opt.timestep = self.timestep
+        opt.integrator = _INTEGRATORS[self.integrator]
+        opt.cone = _CONES[self.cone]
+        opt.impratio = self.impratio
+        opt.noslip_iterations = self.noslip_iterations
+        opt.iterations = self.solver_iterations
+
+    def apply_object_contacts(self, geom: mujoco.MjsGeom) -> None:
+        """Contact parameters of one object collision geom."""
+        geom.condim = self.object_condim
+        geom.friction = list(self.object_friction)
+        geom.solref = list(self.object_solref)
+        geom.solimp = list(self.object_solimp)
+        geom.priority = self.object_priority
+
+
+#: The protocol every shipped result and model was produced under.
+DEFAULT_PHYSICS = PhysicsProtocol()
+
+
+def physics_protocol(value: PhysicsProtocol | dict[str, Any] | str | None) -> PhysicsProtocol:
+    """Coerce an env/CLI argument (None, a protocol, its dict form or ``"v0"``) to a protocol."""
+    if value is None or value == DEFAULT_PHYSICS.name:
+        return DEFAULT_PHYSICS
+    if isinstance(value, PhysicsProtocol):
+        return value
+    if isinstance(value, dict):
+        try:
+            return PhysicsProtocol(**value)
+        except TypeError as exc:
+            fields = sorted(f.name for f in dataclasses.fields(PhysicsProtocol))
+            raise ConfigError(f"bad physics protocol fields {value!r}: {exc}; valid: {fields}") from exc
+    raise ConfigError(
+        f"physics protocol {value!r} not understood; pass {DEFAULT_PHYSICS.name!r}, a dict of "
+        "PhysicsProtocol fields or a PhysicsProtocol"
+    )
