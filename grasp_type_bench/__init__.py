@@ -25,11 +25,15 @@ from grasp_type_bench.errors import (
     SegmentationError,
 )
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
+from grasp_type_bench.envs import ENV_IDS, register_envs
+
+register_envs()
 
 __version__ = "0.1.0"
 
 __all__ = [
     "AssetNotFoundError",
+    "ENV_IDS",
     "ConfigError",
     "GraspType",
     "GraspTypeBenchError",

@@ -43,6 +43,8 @@ __all__ = [
     "PRESHAPE_INDICES",
     "PRESHAPE_LIMITS",
     "PRESHAPE_PLANNING_LIMITS",
+    "SPAWN_TEST",
+    "SPAWN_TRAIN",
     "TABLE_BODY",
     "TABLE_GEOM",
     "TABLE_SIZE",
@@ -131,10 +133,17 @@ TABLE_TOP_Z = 0.59
 TABLE_SIZE = (0.61, 0.9125)
 TABLE_CENTER_XY = (0.65, 0.0)
 
+#: Object spawn regions [[x_min, x_max], [y_min, y_max]] [m]. Test: the paper's 0.4 x 0.4 m region,
+#: centred on the table. Train: the paper's larger region (0.9 x 0.6 m in the authors' frame), cut
+#: to the table top less a 5 cm margin.
+SPAWN_TEST: tuple[tuple[float, float], tuple[float, float]] = ((0.45, 0.85), (-0.2, 0.2))
+SPAWN_TRAIN: tuple[tuple[float, float], tuple[float, float]] = ((0.40, 0.90), (-0.40, 0.40))
+
 #: Arm configuration the paper's code starts from (lbr4_facts.json), [rad].
 ARM_HOME_QPOS: tuple[float, ...] = (0.000109, -0.173989, 0.000157, 1.046714, 0.000605, -0.000307, 0.0000034)
-#: Arm parked out of the camera's view while the depth image is taken, [rad].
-ARM_PARK_QPOS: tuple[float, ...] = (0.0, -0.35, 0.0, 1.9, 0.0, -0.9, 0.0)
+#: Arm parked while the depth image is taken: straight up, behind the table (x = 0) and above the
+#: camera's view (it cannot occlude the table or enter the segmentation box), [rad].
+ARM_PARK_QPOS: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def arm_joint_limits() -> np.ndarray:

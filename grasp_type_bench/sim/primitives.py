@@ -50,7 +50,9 @@ class PrimitiveObject:
     @property
     def half_height(self) -> float:
         """Distance from the centre to the support plane when resting upright [m]."""
-        return float(self.size[2] if self.kind == "box" else self.size[-1] if self.kind == "cylinder" else self.size[0])
+        if self.kind == "box":
+            return float(self.size[2])
+        return float(self.size[1] if self.kind == "cylinder" else self.size[0])
 
     def add_to_body(self, spec: mujoco.MjSpec, body: mujoco.MjsBody) -> None:
         """Add the geom (visible, collidable) with its mass to ``body``."""
@@ -64,8 +66,14 @@ class PrimitiveObject:
             group=0,
         )
 
-    def resting_pose(self) -> np.ndarray:
-        """(4, 4) pose of the object frame on a support plane at z = 0 (upright)."""
+    @property
+    def resting_poses(self) -> np.ndarray:
+        """(1, 4, 4) pose of the object frame on a support plane at z = 0 (upright)."""
         pose = np.eye(4)
         pose[2, 3] = self.half_height
-        return pose
+        return pose[None]
+
+    @property
+    def resting_probabilities(self) -> np.ndarray:
+        """(1,) the single upright pose."""
+        return np.ones(1)

@@ -1,0 +1,82 @@
+"""Typed, JSON-friendly configuration of the grasp envs (everything ``gym.make`` accepts)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from grasp_type_bench.errors import ConfigError
+from grasp_type_bench.sim import constants as C
+from grasp_type_bench.sim.camera_config import CameraConfig
+from grasp_type_bench.sim.executor import TrialConfig
+
+__all__ = ["SPAWN_REGIONS", "camera_config", "spawn_region", "trial_config"]
+
+#: Named spawn regions (see :mod:`grasp_type_bench.sim.constants`).
+SPAWN_REGIONS = {"test": C.SPAWN_TEST, "train": C.SPAWN_TRAIN}
+
+
+@dataclass(frozen=True)
+class SpawnRegion:
+    """Rectangle on the table where object origins are placed [m]."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+
+    def to_list(self) -> list[list[float]]:
+        """JSON form."""
+        return [list(self.x), list(self.y)]
+
+
+def spawn_region(value: str | Sequence[Sequence[float]] | None) -> SpawnRegion:
+    """``"test"``, ``"train"`` or ``[[x_min, x_max], [y_min, y_max]]`` (on the table top)."""
+    if value is None:
+        value = "test"
+    if isinstance(value, str):
+        if value not in SPAWN_REGIONS:
+            raise ConfigError(f"spawn_region {value!r} unknown; valid: {sorted(SPAWN_REGIONS)} or [[x0, x1], [y0, y1]]")
+        value = SPAWN_REGIONS[value]
+    try:
+        (x0, x1), (y0, y1) = ((float(a), float(b)) for a, b in value)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"spawn_region must be [[x_min, x_max], [y_min, y_max]], got {value!r}") from exc
+    cx, cy = C.TABLE_CENTER_XY
+    hx, hy = C.TABLE_SIZE[0] / 2, C.TABLE_SIZE[1] / 2
+    if not all(math.isfinite(v) for v in (x0, x1, y0, y1)) or x0 > x1 or y0 > y1:
+        raise ConfigError(f"spawn_region bounds must be finite and ordered, got {value!r}")
+    if x0 < cx - hx or x1 > cx + hx or y0 < cy - hy or y1 > cy + hy:
+        raise ConfigError(
+            f"spawn_region {value!r} leaves the table top x in [{cx - hx:.4f}, {cx + hx:.4f}], "
+            f"y in [{cy - hy:.4f}, {cy + hy:.4f}] m"
+        )
+    return SpawnRegion((x0, x1), (y0, y1))
+
+
+def camera_config(value: CameraConfig | dict[str, Any] | None) -> CameraConfig:
+    """A :class:`CameraConfig` from None, itself or a dict of its fields."""
+    if value is None:
+        return CameraConfig()
+    if isinstance(value, CameraConfig):
+        return value
+    if isinstance(value, dict):
+        try:
+            return CameraConfig(**value)
+        except TypeError as exc:
+            raise ConfigError(f"bad camera settings {value!r}: {exc}") from exc
+    raise ConfigError(f"camera must be a dict of CameraConfig fields, got {value!r}")
+
+
+def trial_config(value: TrialConfig | dict[str, Any] | None) -> TrialConfig:
+    """A :class:`TrialConfig` from None, itself or a dict of its (top-level) fields."""
+    if value is None:
+        return TrialConfig()
+    if isinstance(value, TrialConfig):
+        return value
+    if isinstance(value, dict):
+        try:
+            return TrialConfig(**value)
+        except TypeError as exc:
+            raise ConfigError(f"bad trial settings {value!r}: {exc}") from exc
+    raise ConfigError(f"trial must be a dict of TrialConfig fields, got {value!r}")

@@ -1,0 +1,289 @@
+"""GraspType-v0: one step is one full grasp trial, judged by lift and executed grasp type."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
+from grasp_type_bench.envs.actions import action_space, parse_action
+from grasp_type_bench.envs.config import camera_config, trial_config
+from grasp_type_bench.envs.config import spawn_region as _spawn
+from grasp_type_bench.envs.scene_cache import CompiledScene, SceneCache
+from grasp_type_bench.sim import constants as C
+from grasp_type_bench.sim.camera_config import CameraConfig
+from grasp_type_bench.sim.executor import TrialConfig
+from grasp_type_bench.sim.physics import PhysicsProtocol, physics_protocol
+from grasp_type_bench.sim.poses import matrix_to_pose
+
+__all__ = ["GraspTypeEnv"]
+
+#: Simulated time the object is left to settle on the table after being placed [s].
+SETTLE_TIME = 0.4
+
+
+class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
+    """Multi-fingered grasping with grasp types (Lu & Hermans, RA-L 2019), in MuJoCo.
+
+    A 16-DoF Allegro hand on a 7-DoF KUKA LBR4 arm (or floating, ``arm=False``) faces one object
+    on a table; a Kinect-v2-like depth camera looks at the table from the far side. Each episode
+    is **one grasp trial**: ``reset`` places an object in a stable resting pose and returns the
+    depth image; ``step`` executes the planned grasp and terminates.
+
+    **Observation** (Dict):
+
+    ============ ================ ======= ===========================================
+    key          shape            dtype   meaning
+    ============ ================ ======= ===========================================
+    depth        (424, 512)       float32 planar depth [m], 0 = no return / out of range
+    intrinsics   (3, 3)           float64 pinhole matrix [px], pixel centres at integers
+    camera_pose  (4, 4)           float64 camera-to-world, OpenCV optical frame
+    ============ ================ ======= ===========================================
+
+    **Action** (Dict, see :mod:`grasp_type_bench.envs.actions`): ``grasp_type`` Discrete(2)
+    (0 precision, 1 power); ``palm_pose`` (7,) palm site [x, y, z, qw, qx, qy, qz] in the world
+    (palm frame: +x out of the palm = approach, +y toward the thumb, +z toward the fingertips);
+    ``preshape`` (8,) joints 0, 1 of index, middle, ring, thumb [rad]. Invalid actions raise
+    :class:`~grasp_type_bench.errors.InvalidActionError` naming the field.
+
+    **Trial** (``step``): IK to a pre-grasp pose 10 cm behind the grasp along the approach axis
+    and to the grasp (unreachable -> ``unreachable``); straight-line approach with the preshape
+    (robot touching table or object -> ``approach_collision``); close with the type's controller
+    (power: finger joints 1-3 and thumb 14-15; precision: finger joints 1-2 and thumb 14-15; each
+    finger stops on contact and stall), stiffen; lift 15 cm; hold 0.5 s; judge.
+
+    **Success**: ``lift_success`` (the object ends >= 5 cm above its rest height and off the table)
+    and ``executed_type == planned type`` (executed type from contact forces, see
+    :mod:`grasp_type_bench.sim.contacts`). Reward 1.0 on success, else 0.0. ``info`` holds
+    lift_success, in_hand, executed_type, type_match, success, failure_reason (closed list in
+    :class:`~grasp_type_bench.sim.outcome.FailureReason`), contacts per hand link [N], object
+    displacement relative to the palm [m], simulated time [s], physics steps, and the object id and
+    true pose (for analysis only, not for planners).
+
+    **Randomisation** (all from ``reset(seed=...)``): object (uniform over ``object_ids``), its
+    resting pose (by stable-pose probability), position (uniform in the spawn region) and yaw
+    (uniform). ``options={"object": id, "pose": (4, 4) world pose or {"xy": (x, y), "yaw": rad,
+    "resting_index": k}}`` overrides them.
+
+    Args:
+        object_set: Named object set (``grasp-type-bench objects`` lists them).
+        object_ids: Explicit object ids (overrides ``object_set``).
+        spawn_region: ``"test"`` (0.4 x 0.4 m), ``"train"`` or ``[[x0, x1], [y0, y1]]`` [m].
+        camera: Dict of :class:`~grasp_type_bench.sim.camera_config.CameraConfig` fields.
+        physics: ``"v0"`` or a dict of :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` fields.
+        trial: Dict of :class:`~grasp_type_bench.sim.executor.TrialConfig` fields.
+        render_mode: None, ``"rgb_array"`` or ``"depth_array"`` (both from the depth camera's view).
+        arm: True: hand on the LBR4 arm. False: floating hand (GraspTypeFloating-v0).
+        ycb_root: YCB data root (default ``$GRASP_TYPE_BENCH_YCB``).
+        bigbird_root: BigBird data root (default ``$GRASP_TYPE_BENCH_BIGBIRD``).
+
+    Version history: v0 (2026-12): first release.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        object_set: str = "builtin-paper",
+        object_ids: Sequence[str] | None = None,
+        spawn_region: str | Sequence[Sequence[float]] | None = "test",
+        camera: CameraConfig | dict[str, Any] | None = None,
+        physics: PhysicsProtocol | dict[str, Any] | str | None = "v0",
+        trial: TrialConfig | dict[str, Any] | None = None,
+        render_mode: str | None = None,
+        arm: bool = True,
+        ycb_root: str | None = None,
+        bigbird_root: str | None = None,
+    ) -> None:
+        from grasp_type_bench.objects import load_object, object_set as resolve_set
+
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(
+                f"render_mode {render_mode!r} unsupported; valid: None, {self.metadata['render_modes']}"
+            )
+        self._kwargs = {
+            "object_set": object_set,
+            "object_ids": list(object_ids) if object_ids is not None else None,
+            "spawn_region": spawn_region,
+            "camera": camera,
+            "physics": physics,
+            "trial": trial,
+            "render_mode": render_mode,
+            "arm": arm,
+            "ycb_root": ycb_root,
+            "bigbird_root": bigbird_root,
+        }
+        self.render_mode = render_mode
+        self.object_ids: tuple[str, ...] = (
+            tuple(object_ids) if object_ids is not None else tuple(resolve_set(object_set))
+        )
+        if not self.object_ids:
+            raise ConfigError(f"no objects to use: object_set={object_set!r}, object_ids={object_ids!r}")
+        self._region = _spawn(spawn_region)
+        self.camera_config = camera_config(camera)
+        self.physics = physics_protocol(physics)
+        self.trial_config = trial_config(trial)
+        self.arm = bool(arm)
+        self._load = lambda oid: load_object(oid, ycb_root=ycb_root, bigbird_root=bigbird_root)
+        # Validate every id up front: a missing dataset fails here, not in the 100th reset.
+        self._assets = {oid: self._load(oid) for oid in self.object_ids}
+        self._scenes = SceneCache(self.arm, self.physics, self.camera_config, self.trial_config)
+        cam = self.camera_config
+        self.observation_space = spaces.Dict(
+            {
+                "depth": spaces.Box(0.0, cam.max_range, (cam.height, cam.width), dtype=np.float32),
+                "intrinsics": spaces.Box(0.0, 1e5, (3, 3), dtype=np.float64),
+                "camera_pose": spaces.Box(-100.0, 100.0, (4, 4), dtype=np.float64),
+            }
+        )
+        self.action_space = action_space()
+        self._scene: CompiledScene | None = None
+        self._episode: dict[str, Any] = {}
+        self._needs_reset = True
+        self._last_depth: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ reset
+    def _world_pose(self, asset: Any, options: dict[str, Any]) -> tuple[np.ndarray, dict[str, Any]]:
+        """Seeded (or given) world pose of the object frame, and how it was chosen."""
+        pose_opt = options.get("pose")
+        if pose_opt is not None and not isinstance(pose_opt, dict):
+            pose = np.asarray(pose_opt, dtype=np.float64)
+            if pose.shape != (4, 4) or not np.isfinite(pose).all():
+                raise ConfigError(f"options['pose'] must be a finite (4, 4) world pose, got shape {pose.shape}")
+            return pose, {"source": "options"}
+        pose_opt = pose_opt or {}
+        rng = self.np_random
+        probs = np.asarray(asset.resting_probabilities, dtype=np.float64)
+        if "resting_index" in pose_opt:
+            k = int(pose_opt["resting_index"])
+            if not 0 <= k < len(probs):
+                raise ConfigError(f"resting_index {k} out of range: object has {len(probs)} resting poses")
+        else:
+            k = int(rng.choice(len(probs), p=probs / probs.sum()))
+        if "xy" in pose_opt:
+            x, y = (float(v) for v in pose_opt["xy"])
+        else:
+            x = float(rng.uniform(*self._region.x))
+            y = float(rng.uniform(*self._region.y))
+        yaw = float(pose_opt["yaw"]) if "yaw" in pose_opt else float(rng.uniform(0.0, 2 * np.pi))
+        place = np.eye(4)
+        cos, sin = np.cos(yaw), np.sin(yaw)
+        place[:3, :3] = [[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]]
+        place[:3, 3] = [x, y, C.TABLE_TOP_Z + 0.001]  # 1 mm drop: never start in penetration
+        return place @ np.asarray(asset.resting_poses[k]), {
+            "source": "seed", "resting_index": k, "xy": [x, y], "yaw": yaw,
+        }
+
+    def _settle(self, scene: CompiledScene, object_pose: np.ndarray) -> None:
+        model, data = scene.model, scene.data
+        mujoco.mj_resetData(model, data)  # restores all of mjData (warm start, ctrl, act, mocap)
+        data.joint(C.OBJECT_JOINT).qpos = matrix_to_pose(object_pose)
+        scene.executor.driver.park(data)
+        scene.executor.set_hand(data, scene.executor.hand_targets(np.zeros(8)), teleport=True)
+        steps = round(SETTLE_TIME / model.opt.timestep)
+        mujoco.mj_step(model, data, nstep=steps)
+        mujoco.mj_forward(model, data)
+        if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+            raise GraspTypeBenchError(
+                f"object {scene.asset.object_id!r} did not settle stably on the table (physics diverged)"
+            )
+
+    def _object_pose(self, scene: CompiledScene) -> np.ndarray:
+        body = scene.data.body(C.OBJECT_BODY)
+        pose = np.eye(4)
+        pose[:3, :3] = body.xmat.reshape(3, 3)
+        pose[:3, 3] = body.xpos
+        return pose
+
+    def _observe(self, scene: CompiledScene) -> dict[str, np.ndarray]:
+        frame = scene.camera.render(scene.data)
+        self._last_depth = frame.depth
+        return {"depth": frame.depth, "intrinsics": frame.intrinsics, "camera_pose": frame.camera_pose}
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Place an object (seeded or from ``options``), settle it, park the robot, render depth."""
+        super().reset(seed=seed)
+        options = dict(options or {})
+        if "object" in options:
+            object_id = str(options["object"])
+            if object_id not in self._assets:
+                self._assets[object_id] = self._load(object_id)
+        else:
+            object_id = self.object_ids[int(self.np_random.integers(len(self.object_ids)))]
+        asset = self._assets[object_id]
+        scene = self._scenes.get(object_id, asset)
+        pose, how = self._world_pose(asset, options)
+        self._settle(scene, pose)
+        self._scene = scene
+        self._needs_reset = False
+        true_pose = self._object_pose(scene)
+        self._episode = {"object_id": object_id, "object_pose": true_pose.tolist(), "spawn": how}
+        return self._observe(scene), copy.deepcopy(self._episode)
+
+    # ------------------------------------------------------------------ step
+    def step(
+        self, action: dict[str, Any]
+    ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        """Execute one grasp trial; always terminates."""
+        if self._needs_reset or self._scene is None:
+            raise GraspTypeBenchError("step() called before reset(): each episode is one trial")
+        parsed = parse_action(action)
+        scene = self._scene
+        outcome = scene.executor.execute(scene.data, parsed.grasp_type, parsed.palm_pose, parsed.preshape)
+        self._needs_reset = True
+        mujoco.mj_forward(scene.model, scene.data)
+        info = {**copy.deepcopy(self._episode), **outcome.to_info(), "final_object_pose": self._object_pose(scene).tolist()}
+        reward = 1.0 if outcome.success else 0.0
+        return self._observe(scene), reward, True, False, info
+
+    # ------------------------------------------------------------------ misc
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """RGB (``rgb_array``) or depth (``depth_array``) from the depth camera's viewpoint."""
+        if self.render_mode is None or self._scene is None:
+            return None
+        if self.render_mode == "depth_array":
+            return self._scene.camera.render(self._scene.data).depth
+        renderer = mujoco.Renderer(self._scene.model, self.camera_config.height, self.camera_config.width)
+        try:
+            renderer.update_scene(self._scene.data, camera=C.CAMERA)
+            return np.asarray(renderer.render())
+        finally:
+            renderer.close()
+
+    def close(self) -> None:
+        """Free GL contexts."""
+        self._scenes.close()
+        self._scene = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = {"kwargs": self._kwargs, "rng": None, "episode": None}
+        if self._np_random is not None:
+            state["rng"] = self._np_random.bit_generator.state
+        if self._scene is not None and not self._needs_reset:
+            scene = self._scene
+            size = mujoco.mj_stateSize(scene.model, mujoco.mjtState.mjSTATE_INTEGRATION)
+            buf = np.empty(size)
+            mujoco.mj_getState(scene.model, scene.data, buf, mujoco.mjtState.mjSTATE_INTEGRATION)
+            state["episode"] = {"info": self._episode, "state": buf}
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["kwargs"])  # type: ignore[misc]
+        if state["rng"] is not None:
+            self._np_random = np.random.Generator(np.random.PCG64())
+            self._np_random.bit_generator.state = state["rng"]
+        episode = state["episode"]
+        if episode is not None:
+            object_id = episode["info"]["object_id"]
+            scene = self._scenes.get(object_id, self._assets[object_id])
+            mujoco.mj_setState(scene.model, scene.data, episode["state"], mujoco.mjtState.mjSTATE_INTEGRATION)
+            mujoco.mj_forward(scene.model, scene.data)
+            self._scene, self._episode, self._needs_reset = scene, episode["info"], False
