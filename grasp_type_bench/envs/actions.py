@@ -60,7 +60,9 @@ def action_space() -> spaces.Dict:
 
 def _array(action: Mapping[str, Any], key: str, size: int) -> np.ndarray:
     if key not in action:
-        raise InvalidActionError(f"action is missing {key!r}; expected keys grasp_type, palm_pose, preshape")
+        raise InvalidActionError(
+            f"action is missing {key!r}; expected keys grasp_type, palm_pose, preshape"
+        )
     try:
         arr = np.asarray(action[key], dtype=np.float64).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -81,7 +83,9 @@ def parse_action(action: Mapping[str, Any]) -> ParsedAction:
         grasp_type = GraspType(int(np.asarray(raw_type).reshape(())))
     except (TypeError, ValueError) as exc:
         valid = ", ".join(f"{t.value} ({t.label})" for t in GraspType)
-        raise InvalidActionError(f"action['grasp_type'] = {raw_type!r} is invalid; valid: {valid}") from exc
+        raise InvalidActionError(
+            f"action['grasp_type'] = {raw_type!r} is invalid; valid: {valid}"
+        ) from exc
     pose = _array(action, "palm_pose", 7)
     lo, hi = PALM_POSITION_BOUNDS
     if np.any(pose[:3] < lo) or np.any(pose[:3] > hi):
@@ -91,7 +95,9 @@ def parse_action(action: Mapping[str, Any]) -> ParsedAction:
         )
     norm = float(np.linalg.norm(pose[3:]))
     if norm < 1e-6:
-        raise InvalidActionError(f"action['palm_pose'] quaternion {pose[3:].tolist()} has zero norm")
+        raise InvalidActionError(
+            f"action['palm_pose'] quaternion {pose[3:].tolist()} has zero norm"
+        )
     pose[3:] /= norm
     preshape = _array(action, "preshape", 8)
     low, high = C.PRESHAPE_LIMITS[:, 0], C.PRESHAPE_LIMITS[:, 1]
@@ -103,4 +109,6 @@ def parse_action(action: Mapping[str, Any]) -> ParsedAction:
             f"action['preshape'][{i}] ({joint}) = {preshape[i]!r} rad is outside its limits "
             f"[{low[i]}, {high[i]}]"
         )
-    return ParsedAction(grasp_type=grasp_type, palm_pose=pose, preshape=np.clip(preshape, low, high))
+    return ParsedAction(
+        grasp_type=grasp_type, palm_pose=pose, preshape=np.clip(preshape, low, high)
+    )

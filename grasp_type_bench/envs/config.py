@@ -36,12 +36,17 @@ def spawn_region(value: str | Sequence[Sequence[float]] | None) -> SpawnRegion:
         value = "test"
     if isinstance(value, str):
         if value not in SPAWN_REGIONS:
-            raise ConfigError(f"spawn_region {value!r} unknown; valid: {sorted(SPAWN_REGIONS)} or [[x0, x1], [y0, y1]]")
+            raise ConfigError(
+                f"spawn_region {value!r} unknown; valid: {sorted(SPAWN_REGIONS)} "
+                "or [[x0, x1], [y0, y1]]"
+            )
         value = SPAWN_REGIONS[value]
     try:
         (x0, x1), (y0, y1) = ((float(a), float(b)) for a, b in value)
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"spawn_region must be [[x_min, x_max], [y_min, y_max]], got {value!r}") from exc
+        raise ConfigError(
+            f"spawn_region must be [[x_min, x_max], [y_min, y_max]], got {value!r}"
+        ) from exc
     cx, cy = C.TABLE_CENTER_XY
     hx, hy = C.TABLE_SIZE[0] / 2, C.TABLE_SIZE[1] / 2
     if not all(math.isfinite(v) for v in (x0, x1, y0, y1)) or x0 > x1 or y0 > y1:

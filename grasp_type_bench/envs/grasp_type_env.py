@@ -11,11 +11,11 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
 from grasp_type_bench.envs.actions import action_space, parse_action
 from grasp_type_bench.envs.config import camera_config, trial_config
 from grasp_type_bench.envs.config import spawn_region as _spawn
 from grasp_type_bench.envs.scene_cache import CompiledScene, SceneCache
+from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.camera_config import CameraConfig
 from grasp_type_bench.sim.executor import TrialConfig
@@ -76,7 +76,8 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         object_ids: Explicit object ids (overrides ``object_set``).
         spawn_region: ``"test"`` (0.4 x 0.4 m), ``"train"`` or ``[[x0, x1], [y0, y1]]`` [m].
         camera: Dict of :class:`~grasp_type_bench.sim.camera_config.CameraConfig` fields.
-        physics: ``"v0"`` or a dict of :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` fields.
+        physics: ``"v0"`` or a dict of
+            :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` fields.
         trial: Dict of :class:`~grasp_type_bench.sim.executor.TrialConfig` fields.
         render_mode: None, ``"rgb_array"`` or ``"depth_array"`` (both from the depth camera's view).
         arm: True: hand on the LBR4 arm. False: floating hand (GraspTypeFloating-v0).
@@ -86,7 +87,10 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
     Version history: v0 (2026-12): first release.
     """
 
-    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 10}
+    metadata = {  # noqa: RUF012 (Gymnasium's own convention)
+        "render_modes": ["rgb_array", "depth_array"],
+        "render_fps": 10,
+    }
 
     def __init__(
         self,
@@ -101,11 +105,13 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         ycb_root: str | None = None,
         bigbird_root: str | None = None,
     ) -> None:
-        from grasp_type_bench.objects import load_object, object_set as resolve_set
+        from grasp_type_bench.objects import load_object
+        from grasp_type_bench.objects import object_set as resolve_set
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(
-                f"render_mode {render_mode!r} unsupported; valid: None, {self.metadata['render_modes']}"
+                f"render_mode {render_mode!r} unsupported; valid: None, "
+                f"{self.metadata['render_modes']}"
             )
         self._kwargs = {
             "object_set": object_set,
@@ -124,7 +130,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             tuple(object_ids) if object_ids is not None else tuple(resolve_set(object_set))
         )
         if not self.object_ids:
-            raise ConfigError(f"no objects to use: object_set={object_set!r}, object_ids={object_ids!r}")
+            raise ConfigError(
+                f"no objects to use: object_set={object_set!r}, object_ids={object_ids!r}"
+            )
         self._region = _spawn(spawn_region)
         self.camera_config = camera_config(camera)
         self.physics = physics_protocol(physics)
@@ -135,7 +143,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._assets = {oid: self._load(oid) for oid in self.object_ids}
         self._scenes = SceneCache(self.arm, self.physics, self.camera_config, self.trial_config)
         cam = self.camera_config
-        self.observation_space = spaces.Dict(
+        self.observation_space = spaces.Dict(  # type: ignore[assignment]
             {
                 "depth": spaces.Box(0.0, cam.max_range, (cam.height, cam.width), dtype=np.float32),
                 "intrinsics": spaces.Box(0.0, 1e5, (3, 3), dtype=np.float64),
@@ -155,7 +163,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         if pose_opt is not None and not isinstance(pose_opt, dict):
             pose = np.asarray(pose_opt, dtype=np.float64)
             if pose.shape != (4, 4) or not np.isfinite(pose).all():
-                raise ConfigError(f"options['pose'] must be a finite (4, 4) world pose, got shape {pose.shape}")
+                raise ConfigError(
+                    f"options['pose'] must be a finite (4, 4) world pose, got shape {pose.shape}"
+                )
             return pose, {"source": "options"}
         pose_opt = pose_opt or {}
         rng = self.np_random
@@ -163,7 +173,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         if "resting_index" in pose_opt:
             k = int(pose_opt["resting_index"])
             if not 0 <= k < len(probs):
-                raise ConfigError(f"resting_index {k} out of range: object has {len(probs)} resting poses")
+                raise ConfigError(
+                    f"resting_index {k} out of range: object has {len(probs)} resting poses"
+                )
         else:
             k = int(rng.choice(len(probs), p=probs / probs.sum()))
         if "xy" in pose_opt:
@@ -177,7 +189,10 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         place[:3, :3] = [[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]]
         place[:3, 3] = [x, y, C.TABLE_TOP_Z + 0.001]  # 1 mm drop: never start in penetration
         return place @ np.asarray(asset.resting_poses[k]), {
-            "source": "seed", "resting_index": k, "xy": [x, y], "yaw": yaw,
+            "source": "seed",
+            "resting_index": k,
+            "xy": [x, y],
+            "yaw": yaw,
         }
 
     def _settle(self, scene: CompiledScene, object_pose: np.ndarray) -> None:
@@ -191,7 +206,8 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         mujoco.mj_forward(model, data)
         if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             raise GraspTypeBenchError(
-                f"object {scene.asset.object_id!r} did not settle stably on the table (physics diverged)"
+                f"object {scene.asset.object_id!r} did not settle stably on the table "
+                "(physics diverged)"
             )
 
     def _object_pose(self, scene: CompiledScene) -> np.ndarray:
@@ -204,7 +220,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
     def _observe(self, scene: CompiledScene) -> dict[str, np.ndarray]:
         frame = scene.camera.render(scene.data)
         self._last_depth = frame.depth
-        return {"depth": frame.depth, "intrinsics": frame.intrinsics, "camera_pose": frame.camera_pose}
+        return {
+            "depth": frame.depth,
+            "intrinsics": frame.intrinsics,
+            "camera_pose": frame.camera_pose,
+        }
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -237,21 +257,29 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             raise GraspTypeBenchError("step() called before reset(): each episode is one trial")
         parsed = parse_action(action)
         scene = self._scene
-        outcome = scene.executor.execute(scene.data, parsed.grasp_type, parsed.palm_pose, parsed.preshape)
+        outcome = scene.executor.execute(
+            scene.data, parsed.grasp_type, parsed.palm_pose, parsed.preshape
+        )
         self._needs_reset = True
         mujoco.mj_forward(scene.model, scene.data)
-        info = {**copy.deepcopy(self._episode), **outcome.to_info(), "final_object_pose": self._object_pose(scene).tolist()}
+        info = {
+            **copy.deepcopy(self._episode),
+            **outcome.to_info(),
+            "final_object_pose": self._object_pose(scene).tolist(),
+        }
         reward = 1.0 if outcome.success else 0.0
         return self._observe(scene), reward, True, False, info
 
     # ------------------------------------------------------------------ misc
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         """RGB (``rgb_array``) or depth (``depth_array``) from the depth camera's viewpoint."""
         if self.render_mode is None or self._scene is None:
             return None
         if self.render_mode == "depth_array":
             return self._scene.camera.render(self._scene.data).depth
-        renderer = mujoco.Renderer(self._scene.model, self.camera_config.height, self.camera_config.width)
+        renderer = mujoco.Renderer(
+            self._scene.model, self.camera_config.height, self.camera_config.width
+        )
         try:
             renderer.update_scene(self._scene.data, camera=C.CAMERA)
             return np.asarray(renderer.render())
@@ -264,7 +292,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._scene = None
 
     def __getstate__(self) -> dict[str, Any]:
-        state = {"kwargs": self._kwargs, "rng": None, "episode": None}
+        state: dict[str, Any] = {"kwargs": self._kwargs, "rng": None, "episode": None}
         if self._np_random is not None:
             state["rng"] = self._np_random.bit_generator.state
         if self._scene is not None and not self._needs_reset:
@@ -284,6 +312,8 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         if episode is not None:
             object_id = episode["info"]["object_id"]
             scene = self._scenes.get(object_id, self._assets[object_id])
-            mujoco.mj_setState(scene.model, scene.data, episode["state"], mujoco.mjtState.mjSTATE_INTEGRATION)
+            mujoco.mj_setState(
+                scene.model, scene.data, episode["state"], mujoco.mjtState.mjSTATE_INTEGRATION
+            )
             mujoco.mj_forward(scene.model, scene.data)
             self._scene, self._episode, self._needs_reset = scene, episode["info"], False

@@ -75,7 +75,9 @@ class DepthCamera:
         invalid = ~np.isfinite(depth) | (depth < self._config.min_range)
         invalid |= depth > self._config.max_range
         depth = np.where(invalid, np.float32(0.0), depth)
-        return DepthFrame(depth=depth, intrinsics=self._intrinsics.copy(), camera_pose=self.camera_pose(data))
+        return DepthFrame(
+            depth=depth, intrinsics=self._intrinsics.copy(), camera_pose=self.camera_pose(data)
+        )
 
     def close(self) -> None:
         """Free the GL context (a renderer alive at exit prints errors under OSMesa)."""

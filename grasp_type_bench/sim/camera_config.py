@@ -70,7 +70,7 @@ class CameraConfig:
         )
 
     def rotation(self) -> np.ndarray:
-        """(3, 3) camera-to-world rotation in the OpenCV optical convention (x right, y down, z fwd)."""
+        """(3, 3) camera-to-world rotation, OpenCV optical convention (x right, y down, z fwd)."""
         forward = np.subtract(self.target, self.position)
         forward /= np.linalg.norm(forward)
         up = np.array([0.0, 0.0, 1.0])

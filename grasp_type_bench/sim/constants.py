@@ -19,10 +19,10 @@ import numpy as np
 __all__ = [
     "ARM_ACTUATORS",
     "ARM_BODIES",
-    "ARM_PREFIX",
-    "ARM_JOINTS",
     "ARM_HOME_QPOS",
+    "ARM_JOINTS",
     "ARM_PARK_QPOS",
+    "ARM_PREFIX",
     "CAMERA",
     "DISTAL_BODIES",
     "FINGERS",
@@ -46,10 +46,10 @@ __all__ = [
     "SPAWN_TEST",
     "SPAWN_TRAIN",
     "TABLE_BODY",
+    "TABLE_CENTER_XY",
     "TABLE_GEOM",
     "TABLE_SIZE",
     "TABLE_TOP_Z",
-    "TABLE_CENTER_XY",
     "arm_joint_limits",
 ]
 
@@ -140,7 +140,15 @@ SPAWN_TEST: tuple[tuple[float, float], tuple[float, float]] = ((0.45, 0.85), (-0
 SPAWN_TRAIN: tuple[tuple[float, float], tuple[float, float]] = ((0.40, 0.90), (-0.40, 0.40))
 
 #: Arm configuration the paper's code starts from (lbr4_facts.json), [rad].
-ARM_HOME_QPOS: tuple[float, ...] = (0.000109, -0.173989, 0.000157, 1.046714, 0.000605, -0.000307, 0.0000034)
+ARM_HOME_QPOS: tuple[float, ...] = (
+    0.000109,
+    -0.173989,
+    0.000157,
+    1.046714,
+    0.000605,
+    -0.000307,
+    0.0000034,
+)
 #: Arm parked while the depth image is taken: straight up, behind the table (x = 0) and above the
 #: camera's view (it cannot occlude the table or enter the segmentation box), [rad].
 ARM_PARK_QPOS: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)

@@ -46,7 +46,7 @@ class ArmDriver:
         self.last_errors: list[float] = []
 
     def plan(self, palm_poses: Sequence[np.ndarray]) -> list[np.ndarray] | None:
-        seeds: list[Sequence[float]] = [C.ARM_HOME_QPOS, *_RESTART_SEEDS]
+        seeds: list[Sequence[float] | np.ndarray] = [C.ARM_HOME_QPOS, *_RESTART_SEEDS]
         out: list[np.ndarray] = []
         self.last_errors = []
         for pose in palm_poses:

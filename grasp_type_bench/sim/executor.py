@@ -231,7 +231,9 @@ class GraspExecutor:
         mujoco.mj_forward(self.model, data)
         hit = self._robot_touches_world(data)
         if hit:
-            return self._fail(planned, FailureReason.APPROACH_COLLISION, phase="pre_grasp", contact=hit)
+            return self._fail(
+                planned, FailureReason.APPROACH_COLLISION, phase="pre_grasp", contact=hit
+            )
 
         # 2. straight-line approach; any robot contact with table or object fails the trial
         segments = len(app_targets) - 1

@@ -1,7 +1,8 @@
 """The type-specific closing controllers (paper Sec. IV-A, REFERENCE.md §5).
 
 * Power closes joints 1, 2, 3 of each non-thumb finger and thumb joints 14, 15.
-* Precision closes joints 1, 2 of each non-thumb finger (the distal joint stays open) and thumb 14, 15.
+* Precision closes joints 1, 2 of each non-thumb finger (the distal joint stays open) and
+  thumb 14, 15.
 * The finger base joints (0, 4, 8) and thumb 12, 13 keep the planner's values.
 
 Each finger closes at constant velocity and stops on its own when it touches the object and its
@@ -55,7 +56,14 @@ class CloseConfig:
     squeeze: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("finger_speed", "thumb_speed", "max_lead", "stall_speed", "timeout", "squeeze"):
+        for name in (
+            "finger_speed",
+            "thumb_speed",
+            "max_lead",
+            "stall_speed",
+            "timeout",
+            "squeeze",
+        ):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"CloseConfig.{name} must be > 0, got {getattr(self, name)!r}")
         if self.stall_steps < 1:

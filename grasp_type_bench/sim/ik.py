@@ -72,9 +72,9 @@ class ArmIK:
 
     def solve(
         self,
-        pos: Sequence[float],
-        quat: Sequence[float],
-        seeds: Sequence[Sequence[float]] = (C.ARM_HOME_QPOS,),
+        pos: Sequence[float] | np.ndarray,
+        quat: Sequence[float] | np.ndarray,
+        seeds: Sequence[Sequence[float] | np.ndarray] = (C.ARM_HOME_QPOS,),
     ) -> IKSolution:
         """Arm angles that put the palm site at ``pos`` [m] with orientation ``quat`` (w, x, y, z).
 

@@ -36,7 +36,8 @@ class TrialOutcome:
     Attributes:
         planned_type: The grasp type the action asked for (``"precision"``/``"power"``).
         executed_type: Type judged from contacts at the end of the hold (``"none"`` if no contact).
-        lift_success: The paper's rule: the object ends >= 5 cm above its rest height, off the table.
+        lift_success: The paper's rule: the object ends >= 5 cm above its rest height, off
+            the table.
         in_hand: At the end, the object touches the hand and moved < 3 cm relative to the palm
             since the fingers closed.
         failure_reason: One of :class:`FailureReason` values.

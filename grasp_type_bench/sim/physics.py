@@ -36,7 +36,8 @@ class PhysicsProtocol:
     Attributes:
         name: Protocol identifier, bumped with any change (``"v0"``).
         timestep: Physics step [s].
-        integrator: ``"implicitfast"``, ``"implicit"`` or ``"euler"`` (RK4 diverges with stiff servos).
+        integrator: ``"implicitfast"``, ``"implicit"`` or ``"euler"`` (RK4 diverges with
+            stiff servos).
         cone: Friction cone, ``"elliptic"`` or ``"pyramidal"`` (pyramidal slipped 10-14 mm).
         impratio: Ratio of frictional to normal constraint impedance (higher = less slip).
         noslip_iterations: Post-solve no-slip iterations (0 = off; doubles step cost).
@@ -75,7 +76,9 @@ class PhysicsProtocol:
         if self.impratio < 1.0:
             raise ConfigError(f"impratio must be >= 1, got {self.impratio!r}")
         if self.object_condim not in (1, 3, 4, 6):
-            raise ConfigError(f"object_condim must be one of 1, 3, 4, 6, got {self.object_condim!r}")
+            raise ConfigError(
+                f"object_condim must be one of 1, 3, 4, 6, got {self.object_condim!r}"
+            )
         if self.noslip_iterations < 0 or self.solver_iterations < 1:
             raise ConfigError(
                 "noslip_iterations must be >= 0 and solver_iterations >= 1, got "
@@ -86,7 +89,9 @@ class PhysicsProtocol:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form (tuples become lists)."""
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+        return {
+            k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()
+        }
 
     def hash(self) -> str:
         """SHA-256 of the canonical JSON form: equal settings, equal hash."""
@@ -127,7 +132,9 @@ def physics_protocol(value: PhysicsProtocol | dict[str, Any] | str | None) -> Ph
             return PhysicsProtocol(**value)
         except TypeError as exc:
             fields = sorted(f.name for f in dataclasses.fields(PhysicsProtocol))
-            raise ConfigError(f"bad physics protocol fields {value!r}: {exc}; valid: {fields}") from exc
+            raise ConfigError(
+                f"bad physics protocol fields {value!r}: {exc}; valid: {fields}"
+            ) from exc
     raise ConfigError(
         f"physics protocol {value!r} not understood; pass {DEFAULT_PHYSICS.name!r}, a dict of "
         "PhysicsProtocol fields or a PhysicsProtocol"

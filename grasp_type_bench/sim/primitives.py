@@ -28,7 +28,8 @@ class PrimitiveObject:
 
     Attributes:
         kind: ``"box"``, ``"cylinder"`` or ``"sphere"``.
-        size: MuJoCo geom size: box half-extents (3), cylinder (radius, half-height), sphere (radius,) [m].
+        size: MuJoCo geom size: box half-extents (3), cylinder (radius, half-height),
+            sphere (radius,) [m].
         mass: Mass [kg].
         object_id: Name used in results.
     """

@@ -24,7 +24,12 @@ from grasp_type_bench.errors import ModelCompileError
 from grasp_type_bench.paths import asset_path
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.camera_config import CameraConfig
-from grasp_type_bench.sim.mount import MOUNT_MASS, MOUNT_PLATE, PALM_IN_MOUNT_POS, PALM_IN_MOUNT_QUAT
+from grasp_type_bench.sim.mount import (
+    MOUNT_MASS,
+    MOUNT_PLATE,
+    PALM_IN_MOUNT_POS,
+    PALM_IN_MOUNT_QUAT,
+)
 from grasp_type_bench.sim.physics import DEFAULT_PHYSICS, PhysicsProtocol
 
 __all__ = ["SceneObject", "build_model", "compose_scene"]
@@ -36,9 +41,11 @@ FLOATING_WELD_SOLREF = (0.01, 1.0)
 
 
 class SceneObject(Protocol):
-    """What the scene needs from an object asset (see :class:`grasp_type_bench.objects.ObjectAsset`)."""
+    """What the scene needs from an object (see :class:`grasp_type_bench.objects.ObjectAsset`)."""
 
-    object_id: str
+    @property
+    def object_id(self) -> str:
+        """Identifier recorded with results."""
 
     def add_to_body(self, spec: mujoco.MjSpec, body: mujoco.MjsBody) -> None:
         """Add the object's meshes, geoms and inertial to ``body``."""
@@ -91,7 +98,11 @@ def _add_floating_hand(spec: mujoco.MjSpec, physics: PhysicsProtocol) -> None:
     holder = spec.worldbody.add_body(name="hand_floating_base", pos=[0.4, 0.0, 1.2], gravcomp=1.0)
     holder.add_freejoint(name="hand_free")
     holder.add_geom(
-        type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01, 0, 0], mass=0.1, contype=0, conaffinity=0,
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[0.01, 0, 0],
+        mass=0.1,
+        contype=0,
+        conaffinity=0,
         group=4,
     )
     _add_hand(spec, holder, physics)
@@ -106,7 +117,9 @@ def _add_floating_hand(spec: mujoco.MjSpec, physics: PhysicsProtocol) -> None:
 
 
 def _add_object(spec: mujoco.MjSpec, obj: SceneObject, physics: PhysicsProtocol) -> None:
-    body = spec.worldbody.add_body(name=C.OBJECT_BODY, pos=[C.TABLE_CENTER_XY[0], C.TABLE_CENTER_XY[1], C.TABLE_TOP_Z + 0.2])
+    body = spec.worldbody.add_body(
+        name=C.OBJECT_BODY, pos=[C.TABLE_CENTER_XY[0], C.TABLE_CENTER_XY[1], C.TABLE_TOP_Z + 0.2]
+    )
     body.add_freejoint(name=C.OBJECT_JOINT)
     obj.add_to_body(spec, body)
     for geom in body.geoms:
@@ -134,7 +147,11 @@ def compose_scene(
     physics.apply_options(spec)
     table = spec.body(C.TABLE_BODY)  # placed from the constants: one source of truth
     table.pos = [C.TABLE_CENTER_XY[0], C.TABLE_CENTER_XY[1], C.TABLE_TOP_Z / 2.0]
-    spec.geom(C.TABLE_GEOM).size = [C.TABLE_SIZE[0] / 2.0, C.TABLE_SIZE[1] / 2.0, C.TABLE_TOP_Z / 2.0]
+    spec.geom(C.TABLE_GEOM).size = [
+        C.TABLE_SIZE[0] / 2.0,
+        C.TABLE_SIZE[1] / 2.0,
+        C.TABLE_TOP_Z / 2.0,
+    ]
     _add_camera(spec, camera or CameraConfig())
     if arm:
         _add_arm(spec, physics)
@@ -158,4 +175,6 @@ def build_model(
         return spec.compile()
     except ValueError as exc:
         name = getattr(obj, "object_id", None)
-        raise ModelCompileError(f"MuJoCo could not compile the scene (object {name!r}): {exc}") from exc
+        raise ModelCompileError(
+            f"MuJoCo could not compile the scene (object {name!r}): {exc}"
+        ) from exc

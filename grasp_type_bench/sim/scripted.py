@@ -39,7 +39,9 @@ def side_grasp_pose(
     return np.concatenate([pos, quat]), SCRIPTED_PRESHAPE.copy()
 
 
-def top_grasp_pose(center: np.ndarray, height: float, standoff: float) -> tuple[np.ndarray, np.ndarray]:
+def top_grasp_pose(
+    center: np.ndarray, height: float, standoff: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Top-down grasp: palm ``standoff`` [m] above an object of ``height`` centred at ``center``."""
     center = np.asarray(center, dtype=np.float64)
     quat = palm_quat(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))

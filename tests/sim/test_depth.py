@@ -44,7 +44,9 @@ def test_plane_at_known_distance_renders_within_1mm() -> None:
 
 def test_out_of_range_reads_zero() -> None:
     cx, cy = C.TABLE_CENTER_XY
-    config = CameraConfig(position=(cx, cy, C.TABLE_TOP_Z + 1.0), target=(cx, cy, C.TABLE_TOP_Z), max_range=0.9)
+    config = CameraConfig(
+        position=(cx, cy, C.TABLE_TOP_Z + 1.0), target=(cx, cy, C.TABLE_TOP_Z), max_range=0.9
+    )
     depth = _frame(config).depth
     assert (depth == 0.0).all()
 

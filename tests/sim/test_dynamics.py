@@ -56,7 +56,9 @@ def test_arm_holds_home_pose_under_gravity() -> None:
     assert drift < 1e-3
 
 
-def _settled_cylinder(arm: bool) -> tuple[mujoco.MjModel, mujoco.MjData, GraspExecutor, PrimitiveObject]:
+def _settled_cylinder(
+    arm: bool,
+) -> tuple[mujoco.MjModel, mujoco.MjData, GraspExecutor, PrimitiveObject]:
     obj = PrimitiveObject(kind="cylinder", size=(0.035, 0.1), mass=0.5)
     model = build_model(obj, arm=arm)
     data = mujoco.MjData(model)
@@ -96,7 +98,7 @@ def test_scripted_power_grasp_lifts_and_holds_cylinder(arm: bool) -> None:
 
 
 def test_closing_on_air_is_a_failed_grasp() -> None:
-    model, data, executor, _obj = _settled_cylinder(True)
+    _model, data, executor, _obj = _settled_cylinder(True)
     pose, preshape = top_grasp_pose(np.array([0.55, -0.2, C.TABLE_TOP_Z]), height=0.0, standoff=0.2)
     outcome = executor.execute(data, GraspType.POWER, pose, preshape)
     assert outcome.failure_reason == "no_contact"
@@ -104,7 +106,7 @@ def test_closing_on_air_is_a_failed_grasp() -> None:
 
 
 def test_grasp_inside_table_is_a_clean_failure() -> None:
-    model, data, executor, _obj = _settled_cylinder(True)
+    _model, data, executor, _obj = _settled_cylinder(True)
     pose, preshape = side_grasp_pose(np.array([0.75, 0.0, C.TABLE_TOP_Z - 0.08]), 0.035, 0.01)
     outcome = executor.execute(data, GraspType.POWER, pose, preshape)
     assert outcome.failure_reason in ("approach_collision", "unreachable")

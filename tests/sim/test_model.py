@@ -92,8 +92,7 @@ def test_hand_mass_matches_wonik_v4(arm_model: mujoco.MjModel) -> None:
 
 def test_scene_builds_from_any_working_directory(tmp_path: Path) -> None:
     code = (
-        "from grasp_type_bench.sim.scene import build_model; m = build_model(); "
-        "print(m.nq, m.nu)"
+        "from grasp_type_bench.sim.scene import build_model; m = build_model(); print(m.nq, m.nu)"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True
