@@ -106,7 +106,7 @@ def parse_action(action: Mapping[str, Any]) -> ParsedAction:
         i = int(bad[0])
         joint = C.HAND_JOINTS[C.PRESHAPE_INDICES[i]]
         raise InvalidActionError(
-            f"action['preshape'][{i}] ({joint}) = {preshape[i]!r} rad is outside its limits "
+            f"action['preshape'][{i}] ({joint}) = {float(preshape[i])!r} rad is outside its limits "
             f"[{low[i]}, {high[i]}]"
         )
     return ParsedAction(

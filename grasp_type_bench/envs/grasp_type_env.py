@@ -204,10 +204,13 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         steps = round(SETTLE_TIME / model.opt.timestep)
         mujoco.mj_step(model, data, nstep=steps)
         mujoco.mj_forward(model, data)
-        if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+        speed = float(np.linalg.norm(data.joint(C.OBJECT_JOINT).qvel[:3]))
+        height = float(data.body(C.OBJECT_BODY).xpos[2]) - C.TABLE_TOP_Z
+        if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or speed > 0.05 or height < 0:
             raise GraspTypeBenchError(
-                f"object {scene.asset.object_id!r} did not settle stably on the table "
-                "(physics diverged)"
+                f"object {scene.asset.object_id!r} did not settle on the table under physics "
+                f"protocol {self.physics.name!r} (speed {speed:.3f} m/s, height {height:.3f} m "
+                "above the table top after settling); the protocol or the object is unstable"
             )
 
     def _object_pose(self, scene: CompiledScene) -> np.ndarray:

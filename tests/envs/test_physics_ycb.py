@@ -1,0 +1,91 @@
+"""Physics sanity on real YCB meshes (from $GRASP_TYPE_BENCH_YCB) and failure handling."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import grasp_type_bench  # noqa: F401
+from grasp_type_bench.sim import constants as C
+from grasp_type_bench.sim.scripted import palm_quat
+
+from env_helpers import FAST_OBJECTS, power_side_action, upright_pose, world_bounds
+
+YCB_OBJECTS = ["019_pitcher_base", "006_mustard_bottle", "005_tomato_soup_can"]
+
+
+@pytest.fixture(scope="module")
+def ycb_env(ycb_root: Path) -> gym.Env:
+    env = gym.make("GraspType-v0", object_ids=YCB_OBJECTS, ycb_root=str(ycb_root))
+    yield env
+    env.close()
+
+
+def _reset_upright(env: gym.Env, object_id: str) -> dict:
+    _obs, info = env.reset(seed=0, options={"object": object_id, "pose": upright_pose(env, object_id)})
+    return info
+
+
+@pytest.mark.parametrize("object_id", ["019_pitcher_base", "006_mustard_bottle"])
+def test_scripted_power_grasp_lifts_ycb_object(ycb_env: gym.Env, object_id: str) -> None:
+    info = _reset_upright(ycb_env, object_id)
+    _obs, reward, terminated, _trunc, out = ycb_env.step(power_side_action(ycb_env, info))
+    assert terminated
+    assert out["failure_reason"] == "none", out
+    assert out["lift_success"] and out["in_hand"] and out["executed_type"] == "power"
+    assert reward == 1.0
+    assert out["object_rise"] > 0.1
+
+
+def test_fingertip_grasp_on_small_object_is_precision(ycb_env: gym.Env) -> None:
+    info = _reset_upright(ycb_env, "005_tomato_soup_can")
+    lo, hi = world_bounds(ycb_env, "005_tomato_soup_can", np.asarray(info["object_pose"]))
+    centre = (lo + hi) / 2.0
+    # palm 8 cm above the lid, approach straight down, thumb toward +y: a three-finger pinch
+    pos = np.array([centre[0] - 0.05, centre[1] - 0.016, hi[2] + 0.08])
+    quat = palm_quat(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))
+    preshape = np.array([0.06, -0.09, -0.2, 0.43, 0.2, 0.38, 0.98, 0.9])
+    action = {"grasp_type": 0, "palm_pose": np.concatenate([pos, quat]), "preshape": preshape}
+    _obs, reward, _term, _trunc, out = ycb_env.step(action)
+    assert out["lift_success"], out
+    assert out["executed_type"] == "precision", out["contacts"]
+    assert all(name.endswith("_link3") for name in out["contacts"])
+    assert reward == 1.0
+
+
+def test_closing_on_air_fails(ycb_env: gym.Env) -> None:
+    _reset_upright(ycb_env, "006_mustard_bottle")
+    pos = np.array([0.55, -0.25, C.TABLE_TOP_Z + 0.2])
+    quat = palm_quat(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))
+    action = {"grasp_type": 1, "palm_pose": np.concatenate([pos, quat]), "preshape": np.array([0, 0.3, 0, 0.3, 0, 0.3, 1.0, 0.5])}
+    _obs, reward, _term, _trunc, out = ycb_env.step(action)
+    assert not out["lift_success"] and reward == 0.0
+    assert out["failure_reason"] == "no_contact"
+
+
+def test_grasp_inside_table_fails_cleanly(ycb_env: gym.Env) -> None:
+    _reset_upright(ycb_env, "006_mustard_bottle")
+    pos = np.array([0.7, 0.0, C.TABLE_TOP_Z - 0.05])
+    quat = palm_quat(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    action = {"grasp_type": 1, "palm_pose": np.concatenate([pos, quat]), "preshape": np.zeros(8) + [0, 0, 0, 0, 0, 0, 1.0, 0]}
+    _obs, _reward, _term, _trunc, out = ycb_env.step(action)
+    assert out["failure_reason"] in ("approach_collision", "unreachable")
+
+
+def test_sim_blowup_is_a_failed_trial_and_env_recovers() -> None:
+    # one solver iteration with impratio 100: settles, then diverges once the fingers squeeze
+    unstable = {"name": "unstable-test", "solver_iterations": 1, "impratio": 100.0}
+    env = gym.make("GraspType-v0", object_ids=["builtin/chips_can"], physics=unstable)
+    try:
+        info = _reset_upright(env, "builtin/chips_can")
+        _obs, reward, terminated, _trunc, out = env.step(power_side_action(env, info, thumb_rotation=1.396))
+        assert terminated and reward == 0.0
+        assert out["failure_reason"] == "sim_unstable", out
+        obs, _info = env.reset(seed=1)
+        assert np.isfinite(obs["depth"]).all()
+    finally:
+        env.close()
+    assert FAST_OBJECTS  # the helper set stays importable alongside
