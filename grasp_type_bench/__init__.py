@@ -16,6 +16,7 @@ if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY"):
     _os.environ.setdefault("MUJOCO_GL", "egl")
     _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
 
+from grasp_type_bench.envs import ENV_IDS, register_envs
 from grasp_type_bench.errors import (
     AssetNotFoundError,
     ConfigError,
@@ -25,15 +26,14 @@ from grasp_type_bench.errors import (
     SegmentationError,
 )
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
-from grasp_type_bench.envs import ENV_IDS, register_envs
 
 register_envs()
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "AssetNotFoundError",
     "ENV_IDS",
+    "AssetNotFoundError",
     "ConfigError",
     "GraspType",
     "GraspTypeBenchError",

@@ -55,8 +55,10 @@ def asset_path(*parts: str) -> Path:
 def cache_dir(create: bool = True) -> Path:
     """The cache directory: ``$GRASP_TYPE_BENCH_CACHE`` or the platform's user cache dir."""
     override = os.environ.get(ENV_CACHE)
-    path = Path(override).expanduser() if override else Path(
-        platformdirs.user_cache_dir("grasp-type-bench")
+    path = (
+        Path(override).expanduser()
+        if override
+        else Path(platformdirs.user_cache_dir("grasp-type-bench"))
     )
     if create:
         path.mkdir(parents=True, exist_ok=True)

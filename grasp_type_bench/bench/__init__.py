@@ -1,1 +1,57 @@
-"""bench stage of grasp-type-bench."""
+"""Benchmark stage: protocols, trial records, the crash-safe store, the runner and reports.
+
+Names are re-exported lazily, so ``import grasp_type_bench.bench`` (the CLI, every benchmark
+worker) does not load scipy and matplotlib until a report needs them.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS: dict[str, str] = {
+    "BenchmarkProtocol": "protocol",
+    "SpawnRegion": "protocol",
+    "available_protocols": "protocol",
+    "get_protocol": "protocol",
+    "register_protocol": "protocol",
+    "TrialRecord": "records",
+    "FAILURE_REASONS": "records",
+    "RECORD_SCHEMA_VERSION": "records",
+    "collect_provenance": "records",
+    "ResultStore": "store",
+    "ResultSet": "store",
+    "read_results": "store",
+    "RunSummary": "runner",
+    "enumerate_tasks": "runner",
+    "make_task": "runner",
+    "run_benchmark": "runner",
+    "wilson_interval": "metrics",
+    "mcnemar_exact": "metrics",
+    "build_report": "tables",
+    "render": "formats",
+    "write_report": "report",
+    "synthetic_trial": "synthetic",
+    "BenchmarkRunError": "errors",
+    "ProtocolMismatchError": "errors",
+    "RecordSchemaError": "errors",
+    "ResultsNotFoundError": "errors",
+    "StoreCorruptError": "errors",
+    "StoreLockedError": "errors",
+    "UnknownProtocolError": "errors",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -1,0 +1,290 @@
+"""Benchmark protocols: frozen, versioned, hashed specifications of what a benchmark run does.
+
+A protocol fixes everything that makes success rates comparable (REFERENCE.md §8): the objects,
+how many seeded poses each gets, the grasp types, trials per cell, the base seed, the physics
+protocol and the env id. Its :meth:`BenchmarkProtocol.hash` is stored with every trial record; a
+results directory refuses records of another hash.
+
+Seeds (shared by all planners, so every planner sees the same poses):
+
+* pose seed of ``(object_id, pose_index)``: ``SeedSequence(base_seed, spawn_key=(1, h(object_id),
+  pose_index))``, where ``h`` is the first 4 bytes of the SHA-256 of the UTF-8 id (big endian).
+  Keyed by the object *id*, not its position in the list, so adding an object moves no pose.
+* planner seed of ``(object_id, pose_index, trial_index)``: ``spawn_key=(2, h(object_id),
+  pose_index, trial_index)``. It does not depend on the planner or the requested type: common
+  random numbers across planners, as in the paper where the learned planners start from the same
+  heuristic grasp the heuristic planner executes (Sec. IV-B).
+
+Each seed is the first two 32-bit words of ``generate_state`` joined into a 63-bit integer.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from grasp_type_bench.bench.errors import UnknownProtocolError
+from grasp_type_bench.errors import ConfigError
+from grasp_type_bench.grasp_types import GraspType
+
+__all__ = [
+    "BenchmarkProtocol",
+    "SpawnRegion",
+    "available_protocols",
+    "canonical_json",
+    "get_protocol",
+    "planner_seed",
+    "pose_seed",
+    "register_protocol",
+]
+
+_POSE_TAG = 1
+_PLANNER_TAG = 2
+
+
+def canonical_json(obj: Any) -> str:
+    """JSON with sorted keys, no whitespace and no NaN: the bytes that get hashed."""
+    return json.dumps(
+        obj, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
+    )
+
+
+def _id_key(text: str) -> int:
+    return int.from_bytes(hashlib.sha256(text.encode("utf-8")).digest()[:4], "big")
+
+
+def _seed(base_seed: int, spawn_key: tuple[int, ...]) -> int:
+    words = np.random.SeedSequence(base_seed, spawn_key=spawn_key).generate_state(2, np.uint32)
+    return ((int(words[0]) << 32) | int(words[1])) & ((1 << 63) - 1)
+
+
+def pose_seed(base_seed: int, object_id: str, pose_index: int) -> int:
+    """Seed of one object pose, shared by every planner and grasp type (see module docstring)."""
+    return _seed(base_seed, (_POSE_TAG, _id_key(object_id), pose_index))
+
+
+def planner_seed(base_seed: int, object_id: str, pose_index: int, trial_index: int) -> int:
+    """Seed handed to the planner for one trial (common to all planners; see module docstring)."""
+    return _seed(base_seed, (_PLANNER_TAG, _id_key(object_id), pose_index, trial_index))
+
+
+@dataclass(frozen=True)
+class SpawnRegion:
+    """Where objects are placed on the table for test poses (world frame).
+
+    Attributes:
+        center_xy: Centre of the region [m], world x and y.
+        size_xy: Extent of the region along world x and y [m]. The paper's test region is
+            0.4 × 0.4 m (REFERENCE.md §3).
+        yaw_range: Range of the object's yaw about world z [rad], sampled uniformly.
+    """
+
+    center_xy: tuple[float, float] = (0.75, 0.0)
+    size_xy: tuple[float, float] = (0.4, 0.4)
+    yaw_range: tuple[float, float] = (-math.pi, math.pi)
+
+    def __post_init__(self) -> None:
+        for name in ("center_xy", "size_xy", "yaw_range"):
+            value = tuple(float(v) for v in getattr(self, name))
+            if len(value) != 2 or not all(math.isfinite(v) for v in value):
+                raise ConfigError(f"SpawnRegion.{name} must be 2 finite numbers, got {value!r}")
+            object.__setattr__(self, name, value)
+        if min(self.size_xy) < 0:
+            raise ConfigError(f"SpawnRegion.size_xy must be >= 0, got {self.size_xy!r}")
+        if self.yaw_range[0] > self.yaw_range[1]:
+            raise ConfigError(f"SpawnRegion.yaw_range must be (low, high), got {self.yaw_range!r}")
+
+
+@dataclass(frozen=True)
+class BenchmarkProtocol:
+    """A frozen, versioned benchmark specification. Every field enters :meth:`hash`.
+
+    Attributes:
+        name: Registry name (``"paper"``).
+        version: Integer version; bump it on any change that can change results.
+        object_set: Name of an object set resolved to ids at run time, or None when
+            ``object_ids`` is given (exactly one of the two).
+        object_ids: Explicit object ids, or None.
+        poses_per_object: Seeded poses per object (paper: 5).
+        grasp_types: Requested grasp types, labels of :class:`GraspType` in order.
+        trials_per_cell: Trials per (planner, type, object, pose) (paper: 1).
+        base_seed: Root of every pose and planner seed.
+        physics_protocol: Name of the simulator's physics protocol as the env accepts it
+            (``grasp_type_bench.sim.physics.physics_protocol("v0")``; its name is bumped with
+            any change), or its hash. A ``PhysicsProtocol`` (anything with ``.hash()``) is
+            accepted and stored as its hash string. Records also carry the hash in provenance.
+        env_id: Gymnasium id of the env the trials run in.
+        spawn_region: Where test poses are sampled.
+    """
+
+    name: str
+    version: int
+    object_set: str | None = None
+    object_ids: tuple[str, ...] | None = None
+    poses_per_object: int = 5
+    grasp_types: tuple[str, ...] = ("precision", "power")
+    trials_per_cell: int = 1
+    base_seed: int = 0
+    physics_protocol: str = "v0"
+    env_id: str = "GraspType-v0"
+    spawn_region: SpawnRegion = dataclasses.field(default_factory=SpawnRegion)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError(f"protocol name must be a non-empty string, got {self.name!r}")
+        for field in ("version", "poses_per_object", "trials_per_cell", "base_seed"):
+            value = getattr(self, field)
+            low = 0 if field in ("version", "base_seed") else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ConfigError(f"protocol {field} must be an integer >= {low}, got {value!r}")
+        self._check_objects()
+        types = tuple(self.grasp_types)
+        valid = [t.label for t in GraspType]
+        if not types or any(t not in valid for t in types) or len(set(types)) != len(types):
+            raise ConfigError(
+                f"protocol grasp_types must be distinct labels of {valid}, got {types!r}"
+            )
+        object.__setattr__(self, "grasp_types", types)
+        if not isinstance(self.physics_protocol, str):
+            hash_fn = getattr(self.physics_protocol, "hash", None)
+            if not callable(hash_fn):
+                raise ConfigError(
+                    "protocol physics_protocol must be a string id or an object with .hash(), "
+                    f"got {self.physics_protocol!r}"
+                )
+            object.__setattr__(self, "physics_protocol", str(hash_fn()))
+        if isinstance(self.spawn_region, Mapping):
+            object.__setattr__(self, "spawn_region", SpawnRegion(**self.spawn_region))
+        if not isinstance(self.spawn_region, SpawnRegion):
+            raise ConfigError(
+                f"protocol spawn_region must be a SpawnRegion, got {self.spawn_region!r}"
+            )
+
+    def _check_objects(self) -> None:
+        if (self.object_set is None) == (self.object_ids is None):
+            raise ConfigError(
+                "protocol needs exactly one of object_set and object_ids, got "
+                f"object_set={self.object_set!r}, object_ids={self.object_ids!r}"
+            )
+        if self.object_ids is not None:
+            ids = tuple(self.object_ids)
+            if (
+                not ids
+                or not all(isinstance(i, str) and i for i in ids)
+                or len(set(ids)) != len(ids)
+            ):
+                raise ConfigError(
+                    f"protocol object_ids must be distinct non-empty strings, got {ids!r}"
+                )
+            object.__setattr__(self, "object_ids", ids)
+        elif not isinstance(self.object_set, str) or not self.object_set:
+            raise ConfigError(
+                f"protocol object_set must be a non-empty string, got {self.object_set!r}"
+            )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of every field (tuples as lists)."""
+        out = dataclasses.asdict(self)
+        return json.loads(canonical_json(out))
+
+    def to_json(self) -> str:
+        """Canonical JSON (sorted keys): the text that :meth:`hash` hashes."""
+        return canonical_json(self.to_dict())
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> BenchmarkProtocol:
+        """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError`."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"unknown protocol fields {unknown}; valid: {sorted(known)}")
+        kwargs = dict(data)
+        for key in ("object_ids", "grasp_types"):
+            if kwargs.get(key) is not None:
+                kwargs[key] = tuple(kwargs[key])
+        if isinstance(kwargs.get("spawn_region"), Mapping):
+            kwargs["spawn_region"] = SpawnRegion(**kwargs["spawn_region"])
+        return cls(**kwargs)
+
+    @classmethod
+    def from_json(cls, text: str) -> BenchmarkProtocol:
+        """Inverse of :meth:`to_json`."""
+        return cls.from_dict(json.loads(text))
+
+    def hash(self) -> str:
+        """SHA-256 hex digest of :meth:`to_json`."""
+        return hashlib.sha256(self.to_json().encode("utf-8")).hexdigest()
+
+    def pose_seed(self, object_id: str, pose_index: int) -> int:
+        """Seed of one object pose under this protocol's base seed."""
+        return pose_seed(self.base_seed, object_id, pose_index)
+
+    def planner_seed(self, object_id: str, pose_index: int, trial_index: int) -> int:
+        """Planner seed of one trial under this protocol's base seed."""
+        return planner_seed(self.base_seed, object_id, pose_index, trial_index)
+
+    def trials_per_object(self) -> int:
+        """Trials per (planner, type, object): poses × trials per cell."""
+        return self.poses_per_object * self.trials_per_cell
+
+
+_REGISTRY: dict[str, BenchmarkProtocol] = {}
+
+
+def register_protocol(protocol: BenchmarkProtocol) -> BenchmarkProtocol:
+    """Add a protocol to the registry under its name; a duplicate name raises."""
+    if protocol.name in _REGISTRY:
+        old = _REGISTRY[protocol.name]
+        raise ConfigError(
+            f"protocol {protocol.name!r} is already registered (hash {old.hash()[:12]}); "
+            f"refusing the second one (hash {protocol.hash()[:12]})"
+        )
+    _REGISTRY[protocol.name] = protocol
+    return protocol
+
+
+def available_protocols() -> list[str]:
+    """Names of the registered protocols, sorted."""
+    return sorted(_REGISTRY)
+
+
+def get_protocol(name: str) -> BenchmarkProtocol:
+    """The registered protocol called ``name``; unknown names raise with suggestions."""
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        close = difflib.get_close_matches(name, list(_REGISTRY), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        available = ", ".join(available_protocols())
+        raise UnknownProtocolError(
+            f"unknown benchmark protocol {name!r}; available: {available}{hint}"
+        ) from None
+
+
+#: The paper's real-robot study (Sec. IV-B): 8 objects × 5 poses × {precision, power}, one trial
+#: per cell, every planner on the same poses (3 planners × 2 types × 40 = 240 trials).
+PAPER = register_protocol(
+    BenchmarkProtocol(name="paper", version=1, object_set="paper", base_seed=2019)
+)
+#: The same on the built-in stand-ins of the paper objects (no dataset needed).
+PAPER_BUILTIN = register_protocol(
+    BenchmarkProtocol(name="paper-builtin", version=1, object_set="builtin-paper", base_seed=2019)
+)
+#: Two objects × one pose: for tests and smoke runs.
+SMOKE = register_protocol(
+    BenchmarkProtocol(
+        name="smoke",
+        version=1,
+        object_ids=("builtin/mustard_bottle", "builtin/chips_can"),
+        poses_per_object=1,
+        base_seed=7,
+    )
+)

@@ -1,0 +1,105 @@
+"""The visual pipeline's entry point: depth image → :class:`Features` (paper Sec. III-B).
+
+Stages: back-projection (:mod:`.pointcloud`) → workspace crop, RANSAC table plane and points above
+it (:mod:`.segmentation`) → principal-axis object frame and oriented box (:mod:`.frame`) →
+20³ occupancy grid in that frame, table points included (:mod:`.voxels`) → PCA-15 (:mod:`.pca`);
+plus an upright, table-aligned box for the heuristic planner (:mod:`.table_box`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from grasp_type_bench.perception.config import PerceptionConfig
+from grasp_type_bench.perception.errors import PerceptionInputError
+from grasp_type_bench.perception.frame import ObjectFrame, OrientedBox, object_frame, oriented_box
+from grasp_type_bench.perception.pca import VoxelPCA
+from grasp_type_bench.perception.pointcloud import backproject
+from grasp_type_bench.perception.segmentation import segment_object
+from grasp_type_bench.perception.table_box import table_aligned_box
+from grasp_type_bench.perception.voxels import voxel_grid
+
+__all__ = ["Features", "extract_features"]
+
+_DEFAULT_CONFIG = PerceptionConfig()
+
+
+@dataclass(frozen=True, eq=False)
+class Features:
+    """Everything the planners see of one depth image.
+
+    Attributes:
+        points: (N, 3) float64 segmented object points, world frame [m].
+        pixels: (N,) flat row-major pixel index (``v * W + u``) of each object point.
+        table_plane: (4,) plane ``[a, b, c, d]``, unit normal pointing up,
+            ``a x + b y + c z + d = 0`` [m].
+        frame: Object frame (centroid origin, principal axes; sign convention in :mod:`.frame`).
+        box: Oriented bounding box of ``points`` along the frame's axes (the paper's frame).
+        table_box: Upright box of ``points`` on the table plane (z = table normal, footprint =
+            minimum-area rectangle, bottom on the table); see :mod:`.table_box`.
+        grid: (20, 20, 20) bool occupancy, 1 cm voxels centred at ``frame.origin``, aligned with
+            the frame; workspace points (object and table) inside it count.
+        features: (15,) float64 PCA features, or ``None`` when no PCA was given.
+    """
+
+    points: NDArray[np.float64]
+    pixels: NDArray[np.intp]
+    table_plane: NDArray[np.float64]
+    frame: ObjectFrame
+    box: OrientedBox
+    table_box: OrientedBox
+    grid: NDArray[np.bool_]
+    features: NDArray[np.float64] | None
+
+
+def extract_features(
+    depth: np.ndarray,
+    intrinsics: np.ndarray,
+    camera_pose: np.ndarray,
+    pca: VoxelPCA | None = None,
+    config: PerceptionConfig = _DEFAULT_CONFIG,
+) -> Features:
+    """Run the visual pipeline on one depth image.
+
+    Args:
+        depth: (H, W) float depth [m], planar along the optical axis; 0 or non-finite = invalid.
+        intrinsics: (3, 3) pinhole matrix K [px].
+        camera_pose: (4, 4) camera-to-world transform, OpenCV optical axes [m].
+        pca: A fitted :class:`VoxelPCA` for the 15-D features, or ``None`` to skip them.
+        config: Workspace box, RANSAC and grid settings.
+
+    Returns:
+        The segmented cloud, table plane, object frame, box, grid and (given ``pca``) features.
+
+    Raises:
+        PerceptionInputError: if an input array is malformed or ``pca`` expects another grid.
+        TablePlaneNotFoundError: if no table plane is found in the workspace.
+        EmptySegmentationError: if too few points lie above the table (object out of view or
+            occluded).
+    """
+    grid_shape = (config.grid_dim,) * 3
+    if pca is not None and pca.grid_shape != grid_shape:
+        raise PerceptionInputError(
+            f"the PCA was fitted on grids of shape {pca.grid_shape}, this config makes {grid_shape}"
+        )
+    cloud, pixels = backproject(depth, intrinsics, camera_pose)
+    seg = segment_object(cloud, config)
+    points = seg.object_points
+    toward = np.asarray(camera_pose, dtype=np.float64)[:3, 3] - points.mean(axis=0)
+    frame = object_frame(points, toward)
+    box = oriented_box(points, frame)
+    grid = voxel_grid(seg.workspace_points, frame, config.grid_dim, config.voxel_size)
+    feats = pca.transform(grid) if pca is not None else None
+    return Features(
+        points=points,
+        pixels=pixels[seg.object_index],
+        table_plane=seg.table_plane,
+        frame=frame,
+        box=box,
+        table_box=table_aligned_box(points, seg.table_plane, toward),
+        grid=grid,
+        features=feats,
+    )

@@ -1,0 +1,280 @@
+"""The paper's geometric heuristic planner (Sec. IV-A; REFERENCE.md §4), named ``heuristic``.
+
+From the depth observation: segment the object (perception), fit an oriented bounding box, take
+the candidate faces (top, and the sides facing the camera or the robot; the top only for objects
+under 3 cm), place the palm out along a face normal by a type-specific standoff, orient it from the
+box edges and sample the preshape from reduced joint ranges, with seeded noise. ``plan`` returns the
+grasp on the face closest to the camera; ``sample`` returns noisy grasps on all candidate faces
+(data collection). One planner serves both grasp types: the type picks the standoff and noise.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from grasp_type_bench.errors import ConfigError
+from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
+from grasp_type_bench.perception import Features, OrientedBox, PerceptionConfig, extract_features
+from grasp_type_bench.planners.base import GraspPlan, resolve_grasp_type
+from grasp_type_bench.planners.faces import (
+    BoxFace,
+    candidate_faces,
+    face_anchor,
+    palm_rotation,
+)
+from grasp_type_bench.planners.heuristic_config import HeuristicConfig, preshape_sampling_ranges
+from grasp_type_bench.planners.registry import register_planner
+
+__all__ = ["HeuristicPlanner"]
+
+_OBS_KEYS = ("depth", "intrinsics", "camera_pose")
+
+
+def _camera_position(observation: Mapping[str, np.ndarray]) -> np.ndarray:
+    missing = [k for k in _OBS_KEYS if k not in observation]
+    if missing:
+        raise ConfigError(
+            f"heuristic planner: observation lacks {missing}; it needs the env observation keys "
+            f"{list(_OBS_KEYS)}, got {sorted(observation)}"
+        )
+    pose = np.asarray(observation["camera_pose"], dtype=np.float64)
+    if pose.shape != (4, 4):
+        raise ConfigError(f"heuristic planner: camera_pose must be (4, 4), got {pose.shape}")
+    return pose[:3, 3].copy()
+
+
+def _height_above_table(box: OrientedBox, table_plane: np.ndarray) -> float | None:
+    """Top of the box above the table plane under its centre [m] (None for a vertical plane).
+
+    The segmented cloud starts a little above the table (perception's ``min_height``), so the
+    principal-axis box alone under-states the object's height; the small-object rule wants the
+    object's.
+    """
+    a, b, c, d = (float(v) for v in table_plane)
+    if abs(c) < 1e-9:
+        return None
+    # Highest box corner: the centre plus the half extents' vertical reach.
+    top_z = float(box.center[2] + 0.5 * np.abs(box.rotation[2]) @ box.extents)
+    table_z = -(a * box.center[0] + b * box.center[1] + d) / c
+    return top_z - table_z
+
+
+def _keep_above_table(
+    position: np.ndarray, table_plane: np.ndarray, clearance: float
+) -> np.ndarray:
+    """Raise ``position`` along world z until it is ``clearance`` above the table plane [m]."""
+    a, b, c, d = (float(v) for v in table_plane)
+    norm = float(np.linalg.norm([a, b, c]))
+    height = (a * position[0] + b * position[1] + c * position[2] + d) / norm
+    if height >= clearance or c <= 0.0:
+        return position
+    raised = position.copy()
+    raised[2] += (clearance - height) * norm / c  # moving along z changes the height by c/|n|
+    return raised
+
+
+def _check_count(n: object) -> None:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ConfigError(f"heuristic planner: n must be a positive integer, got {n!r}")
+
+
+@register_planner("heuristic")
+class HeuristicPlanner:
+    """Geometric heuristic on the object's bounding-box faces (Lu & Hermans 2019, Sec. IV-A).
+
+    Args:
+        seed: Seed of the planner's noise (same as calling :meth:`reset` with it).
+        **options: Fields of :class:`HeuristicConfig` (standoffs, noise, ...), JSON values.
+
+    Raises:
+        ConfigError: An unknown option or an invalid value.
+    """
+
+    name = "heuristic"
+    version = "1.0.0"
+    supported_types: tuple[GraspType, ...] = (GraspType.PRECISION, GraspType.POWER)
+
+    def __init__(self, *, seed: int | None = None, **options: Any) -> None:
+        self.config = HeuristicConfig.from_kwargs(**options)
+        self._ranges = preshape_sampling_ranges(thumb_j0=self.config.thumb_j0)
+        try:
+            self._perception_config = PerceptionConfig(**(self.config.perception or {}))
+        except TypeError as exc:
+            raise ConfigError(f"heuristic planner: invalid perception options: {exc}") from None
+        self._rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Re-seed the noise generator: the same seed gives the same plans."""
+        self._rng = np.random.default_rng(seed)
+
+    # -- observation entry points ------------------------------------------------------------
+    def features(self, observation: Mapping[str, np.ndarray]) -> Features:
+        """Run perception on an env observation (returns perception's ``Features``).
+
+        Raises:
+            SegmentationError: No object could be segmented (out of view, occluded).
+        """
+        _camera_position(observation)
+        return extract_features(
+            np.asarray(observation["depth"]),
+            np.asarray(observation["intrinsics"], dtype=np.float64),
+            np.asarray(observation["camera_pose"], dtype=np.float64),
+            config=self._perception_config,
+        )
+
+    def plan(
+        self, observation: Mapping[str, np.ndarray], grasp_type: GraspType | None = None
+    ) -> GraspPlan:
+        """The grasp on the candidate face closest to the camera.
+
+        Args:
+            observation: Env observation (``depth``, ``intrinsics``, ``camera_pose``).
+            grasp_type: Type to plan; None plans ``config.default_type``.
+
+        Raises:
+            UnsupportedGraspTypeError: Not a type this planner supports.
+            SegmentationError: No object could be segmented.
+        """
+        start = time.perf_counter()
+        gtype = self._type(grasp_type)
+        features = self.features(observation)
+        return self._closest(features, _camera_position(observation), gtype, start)
+
+    def sample(
+        self,
+        observation: Mapping[str, np.ndarray],
+        n: int,
+        grasp_type: GraspType | None = None,
+    ) -> list[GraspPlan]:
+        """``n`` noisy grasps, each on a candidate face drawn uniformly (what data collection uses).
+
+        Raises:
+            ConfigError: ``n`` is not a positive integer.
+            UnsupportedGraspTypeError: Not a type this planner supports.
+            SegmentationError: No object could be segmented.
+        """
+        start = time.perf_counter()
+        _check_count(n)
+        gtype = self._type(grasp_type)
+        features = self.features(observation)
+        return self._samples(features, _camera_position(observation), int(n), gtype, start)
+
+    # -- feature entry points (for planners that already ran perception) ----------------------
+    def plan_features(
+        self, features: Features, camera_position: np.ndarray, grasp_type: GraspType | None = None
+    ) -> GraspPlan:
+        """:meth:`plan` from perception's ``Features`` and the camera position (3,) [m]."""
+        start = time.perf_counter()
+        return self._closest(features, camera_position, self._type(grasp_type), start)
+
+    def sample_features(
+        self,
+        features: Features,
+        camera_position: np.ndarray,
+        n: int,
+        grasp_type: GraspType | None = None,
+    ) -> list[GraspPlan]:
+        """:meth:`sample` from perception's ``Features`` and the camera position (3,) [m]."""
+        start = time.perf_counter()
+        _check_count(n)
+        return self._samples(features, camera_position, int(n), self._type(grasp_type), start)
+
+    # -- internals ---------------------------------------------------------------------------
+    def _closest(
+        self, features: Features, camera_position: np.ndarray, gtype: GraspType, start: float
+    ) -> GraspPlan:
+        box, faces = self._faces(features, camera_position)
+        cam = np.asarray(camera_position, dtype=np.float64)
+        face = min(faces, key=lambda f: float(np.linalg.norm(f.center - cam)))
+        return self._grasp(features, box, faces, face, gtype, self.config.plan_noise, start)
+
+    def _samples(
+        self,
+        features: Features,
+        camera_position: np.ndarray,
+        n: int,
+        gtype: GraspType,
+        start: float,
+    ) -> list[GraspPlan]:
+        box, faces = self._faces(features, camera_position)
+        plans = []
+        for _ in range(n):
+            face = faces[int(self._rng.integers(len(faces)))]
+            plans.append(self._grasp(features, box, faces, face, gtype, True, start))
+            start = time.perf_counter()  # the first plan also carries the perception time
+        return plans
+
+    def _type(self, grasp_type: object | None) -> GraspType:
+        gtype = resolve_grasp_type(self.name, self.supported_types, grasp_type)
+        return parse_grasp_type(self.config.default_type) if gtype is None else gtype
+
+    def _faces(
+        self, features: Features, camera_position: np.ndarray
+    ) -> tuple[OrientedBox, list[BoxFace]]:
+        box = features.table_box if self.config.box_fit == "upright" else features.box
+        box = box.world_aligned()
+        faces = candidate_faces(
+            box.center,
+            box.rotation,
+            box.extents,
+            np.asarray(camera_position, dtype=np.float64),
+            np.asarray(self.config.robot_position),
+            small_object_height=self.config.small_object_height,
+            facing_cos_min=self.config.facing_cos_min,
+            object_height=_height_above_table(box, features.table_plane),
+        )
+        return box, faces
+
+    def _grasp(
+        self,
+        features: Features,
+        box: OrientedBox,
+        faces: list[BoxFace],
+        face: BoxFace,
+        gtype: GraspType,
+        noise: bool,
+        start: float,
+    ) -> GraspPlan:
+        cfg = self.config
+        standoff = cfg.standoff(gtype)
+        position = face_anchor(face, features.points) + standoff * face.normal
+        rotation = palm_rotation(face)
+        low, high = self._ranges[:, 0], self._ranges[:, 1]
+        if noise:
+            # Fixed draw order (position, orientation, preshape): same seed, same plan.
+            position = position + self._rng.normal(0.0, cfg.position_sigma(gtype), 3)
+            tilt = Rotation.from_rotvec(self._rng.normal(0.0, cfg.orientation_sigma, 3))
+            rotation = tilt.as_matrix() @ rotation
+            preshape = self._rng.uniform(low, high)
+        else:
+            preshape = 0.5 * (low + high)
+        raised = 0.0
+        if not face.is_top and cfg.table_clearance > 0.0:  # after the noise: a hard floor
+            lifted = _keep_above_table(position, features.table_plane, cfg.table_clearance)
+            raised, position = float(lifted[2] - position[2]), lifted
+        quat = Rotation.from_matrix(rotation).as_quat(scalar_first=True)
+        quat = quat if quat[0] >= 0 else -quat  # one representative of q ~ -q
+        return GraspPlan(
+            grasp_type=gtype,
+            palm_pose=np.concatenate([position, quat / np.linalg.norm(quat)]),
+            preshape=np.clip(preshape, low, high),
+            score=None,
+            planning_time_s=time.perf_counter() - start,
+            diagnostics={
+                "face": face.name,
+                "face_normal": face.normal.tolist(),
+                "standoff": standoff,
+                "raised_for_table_clearance": raised,
+                "noise": bool(noise),
+                "candidate_faces": [f.name for f in faces],
+                "box_center": np.asarray(box.center, dtype=float).tolist(),
+                "box_extents": np.asarray(box.extents, dtype=float).tolist(),
+                "box_rotation": np.asarray(box.rotation, dtype=float).tolist(),
+                "box_fit": cfg.box_fit,
+            },
+        )

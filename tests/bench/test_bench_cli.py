@@ -1,0 +1,133 @@
+"""The ``report`` and ``bench`` commands: as subprocesses like a user runs them, and in-process."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from bench_helpers import SYNTHETIC, write_golden_results
+
+from grasp_type_bench.bench.formats import render_table
+from grasp_type_bench.bench.protocol import get_protocol
+from grasp_type_bench.bench.report import load_report
+from grasp_type_bench.bench.store import ResultStore
+from grasp_type_bench.cli import main
+
+GOLDEN = Path(__file__).resolve().parents[1] / "golden"
+
+
+def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "LP_NUM_THREADS": "1"}
+    return subprocess.run(
+        [sys.executable, "-m", "grasp_type_bench.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=120,
+    )
+
+
+def test_report_command(tmp_path: Path) -> None:
+    results = tmp_path / "results"
+    write_golden_results(results)
+    out = tmp_path / "out"
+    proc = _cli(
+        "report", str(results), "--format", "md", "--out", str(out), "--no-plots", cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    golden_md = (GOLDEN / "bench_report.md").read_text(encoding="utf-8")
+    assert proc.stdout == render_table(load_report(results).tables["leaderboard"], "md")
+    assert golden_md.startswith(proc.stdout)
+    assert (out / "report.md").read_text(encoding="utf-8") == golden_md
+    assert (out / "report.html").is_file() and not (out / "success.png").exists()
+    assert f"report written to {out}" in proc.stderr
+
+
+def test_report_latex_and_label_override(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    results = tmp_path / "results"
+    write_golden_results(results)
+    argv = [
+        "report",
+        str(results),
+        "--format",
+        "latex",
+        "--no-plots",
+        "--object-label",
+        "builtin/mug=Mug",
+    ]
+    assert main(argv) == 0
+    assert capsys.readouterr().out.startswith("% Leaderboard\n\\begin{tabular}")
+    assert "| Max gel | Mug | All |" in (results / "report.md").read_text(encoding="utf-8")
+
+
+def test_report_missing_results(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["report", str(tmp_path / "none")]) == 1
+    assert capsys.readouterr().err.strip() == (
+        f"grasp-type-bench report: error: no benchmark results in {tmp_path / 'none'}: looked for "
+        f"{tmp_path / 'none' / 'results.jsonl'}. Run `grasp-type-bench bench --out DIR` first"
+    )
+
+
+def test_bench_command_runs_and_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    args = ("bench", "--protocol", "smoke", "--planners", "a,b", "--out", str(out),
+            "--trial-fn", SYNTHETIC, "--workers", "2", "--no-progress", "--no-plots")  # fmt: skip
+    first = _cli(*args, cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert "8 trials run, 0 already done, of 8" in first.stderr
+    assert first.stdout.startswith("### Leaderboard") and "| a | precision |" in first.stdout
+    assert (out / "report.html").is_file() and not (out / "success.png").exists()
+    again = _cli(*args, "--no-report", "--backend", "serial", cwd=tmp_path)
+    assert again.returncode == 0 and "0 trials run, 8 already done, of 8" in again.stderr
+
+
+def test_bench_refuses_another_protocol(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    smoke = get_protocol("smoke")
+    ResultStore.open(
+        tmp_path, dataclasses.replace(smoke, version=2), smoke.object_ids or ()
+    ).close()
+    argv = [
+        "bench",
+        "--protocol",
+        "smoke",
+        "--out",
+        str(tmp_path),
+        "--trial-fn",
+        SYNTHETIC,
+        "--no-progress",
+    ]
+    assert main(argv) == 1
+    assert "refusing to add results of protocol 'smoke' v1" in capsys.readouterr().err
+
+
+def test_bench_without_the_trial_module_says_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["bench", "--protocol", "smoke", "--out", str(tmp_path), "--trial-fn", "no_such_mod:run",
+            "--backend", "serial", "--no-progress"]  # fmt: skip
+    assert main(argv) == 1
+    assert (
+        "cannot import 'no_such_mod:run': No module named 'no_such_mod'" in capsys.readouterr().err
+    )
+
+
+def test_auto_protocol_follows_the_ycb_root(monkeypatch: pytest.MonkeyPatch) -> None:
+    from grasp_type_bench.bench.cli import resolve_protocol_name
+    from grasp_type_bench.paths import ENV_YCB
+
+    assert resolve_protocol_name("smoke") == ("smoke", "as requested")
+    monkeypatch.delenv(ENV_YCB, raising=False)
+    name, why = resolve_protocol_name("auto")
+    assert name == "paper-builtin" and f"set {ENV_YCB} to the YCB data root" in why
+    ycb = Path(__file__).resolve().parents[3] / "shared" / "assets" / "ycb"
+    if not ycb.is_dir():
+        pytest.skip(f"no YCB data root at {ycb}")
+    monkeypatch.setenv(ENV_YCB, str(ycb))
+    assert resolve_protocol_name("auto")[0] == "paper"

@@ -1,0 +1,141 @@
+"""Result store: append, resume, refusal of another protocol, torn last line, corruption."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from grasp_type_bench.bench.errors import (
+    ProtocolMismatchError,
+    ResultsNotFoundError,
+    StoreCorruptError,
+    StoreLockedError,
+)
+from grasp_type_bench.bench.protocol import get_protocol
+from grasp_type_bench.bench.runner import enumerate_tasks
+from grasp_type_bench.bench.store import RESULTS_FILE, ResultStore, read_results
+from grasp_type_bench.bench.synthetic import synthetic_trial
+
+SMOKE = get_protocol("smoke")
+IDS = SMOKE.object_ids or ()
+
+
+def _records(planners: tuple[str, ...] = ("a", "b")) -> list[dict]:
+    return [synthetic_trial(t) for t in enumerate_tasks(SMOKE, planners, IDS)]
+
+
+def test_append_and_resume(tmp_path: Path) -> None:
+    records = _records()
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        for data in records[:3]:
+            store.append(data)
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        assert len(store.done_keys) == 3
+        for data in records[3:]:
+            store.append(data)
+    loaded = read_results(tmp_path)
+    assert [r.to_dict() for r in loaded.records] == records
+    assert loaded.protocol == SMOKE and loaded.header.object_ids == IDS
+    lines = (tmp_path / RESULTS_FILE).read_text().splitlines()
+    assert len(lines) == 1 + len(records) and '"record_type":"header"' in lines[0]
+
+
+def test_duplicate_append_refused(tmp_path: Path) -> None:
+    data = _records()[0]
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        store.append(data)
+        with pytest.raises(StoreCorruptError, match="already holds trial"):
+            store.append(data)
+    assert len(read_results(tmp_path).records) == 1
+
+
+def test_other_protocol_refused(tmp_path: Path) -> None:
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        store.append(_records()[0])
+    other = dataclasses.replace(SMOKE, base_seed=8)
+    with pytest.raises(ProtocolMismatchError) as info:
+        ResultStore.open(tmp_path, other, IDS)
+    assert str(info.value) == (
+        f"{tmp_path / RESULTS_FILE} holds results of protocol 'smoke' v1 (hash "
+        f"{SMOKE.hash()[:12]}); refusing to add results of protocol 'smoke' v1 (hash "
+        f"{other.hash()[:12]}). Results of different protocols are never merged: use another "
+        "output directory"
+    )
+    with pytest.raises(ProtocolMismatchError, match="was created with objects"):
+        ResultStore.open(tmp_path, SMOKE, ("builtin/box",))
+    assert len(read_results(tmp_path).records) == 1
+
+
+def test_record_of_another_protocol_refused(tmp_path: Path) -> None:
+    data = _records()[0]
+    data["protocol_hash"] = "0" * 64
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store, pytest.raises(ProtocolMismatchError):
+        store.append(data)
+
+
+def test_torn_last_line_is_ignored_then_truncated(tmp_path: Path) -> None:
+    records = _records()
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        for data in records[:2]:
+            store.append(data)
+    path = tmp_path / RESULTS_FILE
+    complete = path.read_bytes()
+    with open(path, "ab") as fh:  # what a crash mid-write leaves: a prefix without newline
+        fh.write(b'{"diagnostics":{"synthetic":true},"executed_ty')
+    loaded = read_results(tmp_path)
+    assert len(loaded.records) == 2 and loaded.torn_tail_bytes == 46
+    assert path.read_bytes() != complete  # reading never modifies
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        assert store.recovered_torn_bytes == 46 and len(store.done_keys) == 2
+        assert path.read_bytes() == complete
+        store.append(records[2])
+    assert [r.to_dict() for r in read_results(tmp_path).records] == records[:3]
+
+
+def test_damage_in_the_middle_raises(tmp_path: Path) -> None:
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        for data in _records()[:2]:
+            store.append(data)
+    path = tmp_path / RESULTS_FILE
+    lines = path.read_bytes().split(b"\n")
+    lines[1] = lines[1][:20]
+    path.write_bytes(b"\n".join(lines))
+    with pytest.raises(StoreCorruptError, match="line 2 is not valid JSON"):
+        read_results(tmp_path)
+    with pytest.raises(StoreCorruptError, match="line 2 is not valid JSON"):
+        ResultStore.open(tmp_path, SMOKE, IDS)
+
+
+def test_not_a_results_file(tmp_path: Path) -> None:
+    (tmp_path / RESULTS_FILE).write_text('{"hello": 1}\n')
+    with pytest.raises(StoreCorruptError, match="is not a grasp-type-bench results file"):
+        read_results(tmp_path)
+
+
+def test_missing_results(tmp_path: Path) -> None:
+    with pytest.raises(ResultsNotFoundError, match="no benchmark results in"):
+        read_results(tmp_path / "nothing")
+
+
+def test_second_writer_is_locked_out(tmp_path: Path) -> None:
+    with (
+        ResultStore.open(tmp_path, SMOKE, IDS),
+        pytest.raises(StoreLockedError, match="is being written by another grasp-type-bench run"),
+    ):
+        ResultStore.open(tmp_path, SMOKE, IDS)
+    ResultStore.open(tmp_path, SMOKE, IDS).close()
+
+
+def test_other_planner_version_refused(tmp_path: Path) -> None:
+    first, second = _records()[:2]
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        store.append(first)
+        with pytest.raises(ProtocolMismatchError) as info:
+            store.append({**second, "planner_version": "synthetic-2"})
+    assert str(info.value) == (
+        f"{tmp_path / RESULTS_FILE} holds results of planner 'a' version 'synthetic-1'; refusing "
+        "a result of version 'synthetic-2'. Results of different planner versions are never "
+        "merged: use another output directory"
+    )

@@ -1,0 +1,129 @@
+"""The registered ``type-aware`` and ``type-free`` planners on a real MuJoCo depth render."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from learning_scene import box_observation
+from learning_synth import synthetic_dataset
+
+from grasp_type_bench.errors import ConfigError
+from grasp_type_bench.grasp_types import GraspType
+from grasp_type_bench.learning.errors import ModelNotFoundError, ProtocolMismatchError
+from grasp_type_bench.learning.inference import infer_grasp
+from grasp_type_bench.learning.models import GraspModelConfig
+from grasp_type_bench.learning.planner import default_model_path
+from grasp_type_bench.learning.serialization import load_models, save_models
+from grasp_type_bench.learning.training import train_models
+from grasp_type_bench.perception import theta_from_world
+from grasp_type_bench.planners import HeuristicPlanner, make_planner
+from grasp_type_bench.sim.constants import PRESHAPE_PLANNING_LIMITS
+
+
+@pytest.fixture(scope="module")
+def observation() -> dict[str, np.ndarray]:
+    return box_observation()
+
+
+@pytest.fixture(scope="module")
+def model_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    root = tmp_path_factory.mktemp("models")
+    grids = train_models(
+        synthetic_dataset(n_per_type=60, seed=11, grids=True, protocol_hash="p1"),
+        GraspModelConfig(k=10),
+    )
+    feats_only = train_models(synthetic_dataset(seed=12), GraspModelConfig(k=10))
+    return {
+        "grids": save_models(grids, root / "grids.npz"),
+        "features": save_models(feats_only, root / "features.npz"),
+    }
+
+
+def _inits(observation, types):
+    heuristic = HeuristicPlanner(plan_noise=False)
+    feats = heuristic.features(observation)
+    cam = observation["camera_pose"][:3, 3]
+    inits = {}
+    for t in types:
+        p = heuristic.plan_features(feats, cam, t)
+        inits[t] = theta_from_world(p.palm_pose, p.preshape, feats.frame)
+    return feats, inits
+
+
+def test_type_aware_plan_is_map_over_types(observation, model_files) -> None:
+    planner = make_planner("type-aware", model_path=str(model_files["grids"]))
+    assert planner.name == "type-aware" and set(planner.supported_types) == set(GraspType)
+    plan = planner.plan(observation)
+    models = load_models(model_files["grids"])
+    feats, inits = _inits(observation, list(GraspType))
+    o = models.pca.transform(feats.grid)
+    expected = infer_grasp(models.type_models, o, inits)
+    assert plan.grasp_type is expected.grasp_type
+    assert plan.score == pytest.approx(expected.best.success_probability, abs=1e-12)
+    d = plan.diagnostics
+    assert d["n_iterations"] == expected.best.n_iterations and d["requested_type"] is None
+    assert set(d["per_type"]) == {"precision", "power"}
+    chosen = min(d["per_type"], key=lambda k: d["per_type"][k]["objective"])
+    assert chosen == plan.grasp_type.label
+    np.testing.assert_allclose(d["theta"], expected.best.theta, atol=1e-12)
+    # The world plan is the optimised theta expressed in the world frame.
+    np.testing.assert_allclose(
+        theta_from_world(plan.palm_pose, plan.preshape, feats.frame), d["theta"], atol=1e-9
+    )
+    lo, hi = PRESHAPE_PLANNING_LIMITS[:, 0], PRESHAPE_PLANNING_LIMITS[:, 1]
+    assert np.all(plan.preshape >= lo) and np.all(plan.preshape <= hi)
+    assert 0.0 < plan.score < 1.0 and plan.planning_time_s > 0.0
+    json.dumps(plan.to_dict())
+    again = planner.plan(observation)
+    np.testing.assert_array_equal(again.palm_pose, plan.palm_pose)
+
+
+def test_type_aware_honours_the_requested_type(observation, model_files) -> None:
+    planner = make_planner("type-aware", model_path=str(model_files["grids"]))
+    for t in GraspType:
+        plan = planner.plan(observation, grasp_type=t)
+        assert plan.grasp_type is t
+        assert list(plan.diagnostics["per_type"]) == [t.label]
+        assert plan.diagnostics["requested_type"] == t.label
+
+
+def test_type_free_plans_one_theta_for_both_types(observation, model_files) -> None:
+    planner = make_planner("type-free", model_path=str(model_files["grids"]))
+    plans = {t: planner.plan(observation, grasp_type=t) for t in GraspType}
+    assert {t: p.grasp_type for t, p in plans.items()} == {t: t for t in GraspType}
+    p, w = plans[GraspType.PRECISION], plans[GraspType.POWER]
+    np.testing.assert_array_equal(p.palm_pose, w.palm_pose)
+    np.testing.assert_array_equal(p.preshape, w.preshape)
+    assert p.score == w.score
+    assert planner.plan(observation).grasp_type is GraspType.PRECISION  # default_type
+    models = load_models(model_files["grids"])
+    feats, inits = _inits(observation, [GraspType.PRECISION])
+    expected = infer_grasp(
+        {GraspType.PRECISION: models.type_free}, models.pca.transform(feats.grid), inits
+    )
+    np.testing.assert_allclose(p.diagnostics["theta"], expected.best.theta, atol=1e-12)
+
+
+def test_model_loading_errors(model_files, tmp_path: Path) -> None:
+    assert default_model_path().parts[-2:] == ("models", "grasp_model.npz")
+    missing = tmp_path / "absent.npz"
+    with pytest.raises(ModelNotFoundError, match=re.escape(f"no model file at {missing}")):
+        make_planner("type-aware", model_path=str(missing))
+    with pytest.raises(ConfigError, match="has no voxel PCA, so it cannot plan from a depth image"):
+        make_planner("type-free", model_path=str(model_files["features"]))
+    with pytest.raises(
+        ProtocolMismatchError, match="trained under protocol hash 'p1', but protocol hash 'p2'"
+    ):
+        make_planner("type-aware", model_path=str(model_files["grids"]), protocol_hash="p2")
+
+
+def test_bad_requests(observation, model_files) -> None:
+    planner = make_planner("type-aware", model_path=str(model_files["grids"]))
+    with pytest.raises(ConfigError, match="unknown grasp type 'lateral'"):
+        planner.plan(observation, grasp_type="lateral")
+    with pytest.raises(ConfigError, match=r"observation lacks \['depth'\]"):
+        planner.plan({k: v for k, v in observation.items() if k != "depth"})
