@@ -34,6 +34,7 @@ import numpy as np
 from grasp_type_bench.bench.errors import UnknownProtocolError
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
+from grasp_type_bench.sim import constants as C
 
 __all__ = [
     "BenchmarkProtocol",
@@ -87,8 +88,14 @@ class SpawnRegion:
         yaw_range: Range of the object's yaw about world z [rad], sampled uniformly.
     """
 
-    center_xy: tuple[float, float] = (0.75, 0.0)
-    size_xy: tuple[float, float] = (0.4, 0.4)
+    center_xy: tuple[float, float] = (
+        (C.SPAWN_TEST[0][0] + C.SPAWN_TEST[0][1]) / 2.0,
+        (C.SPAWN_TEST[1][0] + C.SPAWN_TEST[1][1]) / 2.0,
+    )
+    size_xy: tuple[float, float] = (
+        C.SPAWN_TEST[0][1] - C.SPAWN_TEST[0][0],
+        C.SPAWN_TEST[1][1] - C.SPAWN_TEST[1][0],
+    )
     yaw_range: tuple[float, float] = (-math.pi, math.pi)
 
     def __post_init__(self) -> None:

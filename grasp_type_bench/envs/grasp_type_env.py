@@ -206,7 +206,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         mujoco.mj_forward(model, data)
         speed = float(np.linalg.norm(data.joint(C.OBJECT_JOINT).qvel[:3]))
         height = float(data.body(C.OBJECT_BODY).xpos[2]) - C.TABLE_TOP_Z
-        if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or speed > 0.05 or height < -0.02:
+        if (
+            data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+            or speed > 0.05
+            or height < -0.02
+        ):
             raise GraspTypeBenchError(
                 f"object {scene.asset.object_id!r} did not settle on the table under physics "
                 f"protocol {self.physics.name!r} (speed {speed:.3f} m/s, height {height:.3f} m "

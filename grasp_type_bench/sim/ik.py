@@ -9,6 +9,7 @@ it never touches the simulation's state.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -20,6 +21,17 @@ from dm_control.utils import inverse_kinematics as dm_ik
 from grasp_type_bench.sim import constants as C
 
 __all__ = ["ArmIK", "IKSolution"]
+
+
+class _NoConvergenceFilter(logging.Filter):
+    """Drops dm_control's per-solve "Failed to converge" warnings: an unconverged seed is an
+    expected event here (the next seed is tried, and failure is reported as ``unreachable``)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "Failed to converge" not in record.getMessage()
+
+
+logging.getLogger("absl").addFilter(_NoConvergenceFilter())
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,9 @@ from grasp_type_bench.sim.scripted import side_grasp_pose
 FAST_OBJECTS = ["builtin/mustard_bottle", "builtin/chips_can"]
 
 
-def upright_pose(env: Any, object_id: str, xy: tuple[float, float] = (0.6, 0.0), yaw: float = 0.0) -> np.ndarray:
+def upright_pose(
+    env: Any, object_id: str, xy: tuple[float, float] = (0.6, 0.0), yaw: float = 0.0
+) -> np.ndarray:
     """World pose standing the object on its mesh base (mesh z up) at ``xy`` [m]."""
     asset = env.unwrapped._assets[object_id]
     pose = np.eye(4)
@@ -29,7 +31,9 @@ def world_bounds(env: Any, object_id: str, pose: np.ndarray) -> tuple[np.ndarray
     return verts.min(axis=0), verts.max(axis=0)
 
 
-def power_side_action(env: Any, info: dict[str, Any], thumb_rotation: float = 0.9) -> dict[str, Any]:
+def power_side_action(
+    env: Any, info: dict[str, Any], thumb_rotation: float = 0.9
+) -> dict[str, Any]:
     """Scripted power side grasp on the object of ``info`` (from its true pose)."""
     lo, hi = world_bounds(env, info["object_id"], np.asarray(info["object_pose"]))
     centre = (lo + hi) / 2.0

@@ -7,13 +7,12 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+from env_helpers import FAST_OBJECTS, power_side_action, upright_pose
 from gymnasium.utils.env_checker import check_env
 
 import grasp_type_bench
 from grasp_type_bench.envs.grasp_type_env import GraspTypeEnv
 from grasp_type_bench.errors import ConfigError, GraspTypeBenchError, InvalidActionError
-
-from env_helpers import FAST_OBJECTS, power_side_action, upright_pose
 
 
 @pytest.fixture(scope="module")
@@ -79,13 +78,19 @@ def test_make_vec(mode: str) -> None:
 
 
 def test_env_pickles_mid_episode(env: gym.Env) -> None:
-    obs, info = env.reset(seed=0, options={"object": FAST_OBJECTS[0], "pose": upright_pose(env, FAST_OBJECTS[0])})
+    _obs, info = env.reset(
+        seed=0, options={"object": FAST_OBJECTS[0], "pose": upright_pose(env, FAST_OBJECTS[0])}
+    )
     clone = pickle.loads(pickle.dumps(env.unwrapped))
     try:
         action = power_side_action(env, info)
         _o1, r1, *_rest1, info1 = env.step(action)
         _o2, r2, *_rest2, info2 = clone.step(action)
-        assert (r1, info1["failure_reason"], info1["object_rise"]) == (r2, info2["failure_reason"], info2["object_rise"])
+        assert (r1, info1["failure_reason"], info1["object_rise"]) == (
+            r2,
+            info2["failure_reason"],
+            info2["object_rise"],
+        )
     finally:
         clone.close()
 
@@ -100,17 +105,44 @@ def test_step_before_reset_raises() -> None:
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("grasp_type", 7, r"action\['grasp_type'\] = 7 is invalid; valid: 0 \(precision\), 1 \(power\)"),
-        ("palm_pose", [0.5, 0.0, 0.8, 0, 0, 0, 0], r"action\['palm_pose'\] quaternion .* has zero norm"),
-        ("palm_pose", [9.0, 0.0, 0.8, 1, 0, 0, 0], r"action\['palm_pose'\] position .* is outside the workspace"),
-        ("palm_pose", [np.nan, 0.0, 0.8, 1, 0, 0, 0], r"action\['palm_pose'\] has non-finite values"),
+        (
+            "grasp_type",
+            7,
+            r"action\['grasp_type'\] = 7 is invalid; valid: 0 \(precision\), 1 \(power\)",
+        ),
+        (
+            "palm_pose",
+            [0.5, 0.0, 0.8, 0, 0, 0, 0],
+            r"action\['palm_pose'\] quaternion .* has zero norm",
+        ),
+        (
+            "palm_pose",
+            [9.0, 0.0, 0.8, 1, 0, 0, 0],
+            r"action\['palm_pose'\] position .* is outside the workspace",
+        ),
+        (
+            "palm_pose",
+            [np.nan, 0.0, 0.8, 1, 0, 0, 0],
+            r"action\['palm_pose'\] has non-finite values",
+        ),
         ("preshape", [0.0] * 7, r"action\['preshape'\] must have 8 values, got shape \(7,\)"),
-        ("preshape", [0.9, 0, 0, 0, 0, 0, 1.0, 0.0], r"action\['preshape'\]\[0\] \(hand/index_j0\) = 0.9 rad is outside its limits \[-0.47, 0.47\]"),
+        (
+            "preshape",
+            [0.9, 0, 0, 0, 0, 0, 1.0, 0.0],
+            r"action\['preshape'\]\[0\] \(hand/index_j0\) = 0.9 rad is outside its limits "
+            r"\[-0.47, 0.47\]",
+        ),
     ],
 )
-def test_invalid_actions_name_the_field(env: gym.Env, field: str, value: object, message: str) -> None:
+def test_invalid_actions_name_the_field(
+    env: gym.Env, field: str, value: object, message: str
+) -> None:
     env.reset(seed=1)
-    action = {"grasp_type": 1, "palm_pose": [0.5, 0.0, 0.8, 1, 0, 0, 0], "preshape": [0, 0, 0, 0, 0, 0, 1.0, 0.0]}
+    action = {
+        "grasp_type": 1,
+        "palm_pose": [0.5, 0.0, 0.8, 1, 0, 0, 0],
+        "preshape": [0, 0, 0, 0, 0, 0, 1.0, 0.0],
+    }
     action[field] = value
     with pytest.raises(InvalidActionError, match=message):
         env.unwrapped.step(action)

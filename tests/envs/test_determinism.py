@@ -10,10 +10,9 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
+from env_helpers import FAST_OBJECTS
 
 import grasp_type_bench  # noqa: F401
-
-from env_helpers import FAST_OBJECTS
 
 SCRIPT = """
 import hashlib, json, sys
@@ -54,7 +53,11 @@ def test_same_seed_same_everything_in_process() -> None:
     obs_b, info_b = env.reset(seed=7)
     assert obs_a["depth"].tobytes() == obs_b["depth"].tobytes()
     assert info_a == info_b
-    action = {"grasp_type": 1, "palm_pose": [0.55, 0.05, 0.72, 0.5, -0.5, 0.5, 0.5], "preshape": [0, 0.3, 0, 0.3, 0, 0.3, 1.2, 0.5]}
+    action = {
+        "grasp_type": 1,
+        "palm_pose": [0.55, 0.05, 0.72, 0.5, -0.5, 0.5, 0.5],
+        "preshape": [0, 0.3, 0, 0.3, 0, 0.3, 1.2, 0.5],
+    }
     env.reset(seed=7)
     _o1, _r1, _t1, _tr1, step_a = env.step(action)
     env.reset(seed=7)

@@ -7,12 +7,11 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from env_helpers import FAST_OBJECTS, power_side_action, upright_pose, world_bounds
 
 import grasp_type_bench  # noqa: F401
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.scripted import palm_quat
-
-from env_helpers import FAST_OBJECTS, power_side_action, upright_pose, world_bounds
 
 YCB_OBJECTS = ["019_pitcher_base", "006_mustard_bottle", "005_tomato_soup_can"]
 
@@ -25,7 +24,9 @@ def ycb_env(ycb_root: Path) -> gym.Env:
 
 
 def _reset_upright(env: gym.Env, object_id: str) -> dict:
-    _obs, info = env.reset(seed=0, options={"object": object_id, "pose": upright_pose(env, object_id)})
+    _obs, info = env.reset(
+        seed=0, options={"object": object_id, "pose": upright_pose(env, object_id)}
+    )
     return info
 
 
@@ -60,7 +61,11 @@ def test_closing_on_air_fails(ycb_env: gym.Env) -> None:
     _reset_upright(ycb_env, "006_mustard_bottle")
     pos = np.array([0.55, -0.25, C.TABLE_TOP_Z + 0.2])
     quat = palm_quat(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))
-    action = {"grasp_type": 1, "palm_pose": np.concatenate([pos, quat]), "preshape": np.array([0, 0.3, 0, 0.3, 0, 0.3, 1.0, 0.5])}
+    action = {
+        "grasp_type": 1,
+        "palm_pose": np.concatenate([pos, quat]),
+        "preshape": np.array([0, 0.3, 0, 0.3, 0, 0.3, 1.0, 0.5]),
+    }
     _obs, reward, _term, _trunc, out = ycb_env.step(action)
     assert not out["lift_success"] and reward == 0.0
     assert out["failure_reason"] == "no_contact"
@@ -70,7 +75,11 @@ def test_grasp_inside_table_fails_cleanly(ycb_env: gym.Env) -> None:
     _reset_upright(ycb_env, "006_mustard_bottle")
     pos = np.array([0.7, 0.0, C.TABLE_TOP_Z - 0.05])
     quat = palm_quat(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
-    action = {"grasp_type": 1, "palm_pose": np.concatenate([pos, quat]), "preshape": np.zeros(8) + [0, 0, 0, 0, 0, 0, 1.0, 0]}
+    action = {
+        "grasp_type": 1,
+        "palm_pose": np.concatenate([pos, quat]),
+        "preshape": np.array([0, 0, 0, 0, 0, 0, 1.0, 0]),
+    }
     _obs, _reward, _term, _trunc, out = ycb_env.step(action)
     assert out["failure_reason"] in ("approach_collision", "unreachable")
 
@@ -81,7 +90,9 @@ def test_sim_blowup_is_a_failed_trial_and_env_recovers() -> None:
     env = gym.make("GraspType-v0", object_ids=["builtin/chips_can"], physics=unstable)
     try:
         info = _reset_upright(env, "builtin/chips_can")
-        _obs, reward, terminated, _trunc, out = env.step(power_side_action(env, info, thumb_rotation=1.396))
+        _obs, reward, terminated, _trunc, out = env.step(
+            power_side_action(env, info, thumb_rotation=1.396)
+        )
         assert terminated and reward == 0.0
         assert out["failure_reason"] == "sim_unstable", out
         obs, _info = env.reset(seed=1)

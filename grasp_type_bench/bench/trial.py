@@ -1,0 +1,157 @@
+"""The real trial function: one benchmark task in GraspType-v0 with a registered planner.
+
+Each worker process keeps one env per (env id, physics, spawn region) and one planner per
+(name, kwargs); scenes are compiled once per object. The observation of an (object, pose) is
+rendered once and reused for every planner and grasp type (the runner sends those tasks to the
+same worker in order), so every planner sees byte-identical inputs. The env is still reset with
+the pose seed before each trial, which restores the identical simulator state (tested).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from grasp_type_bench.bench.protocol import BenchmarkProtocol
+from grasp_type_bench.bench.records import RECORD_SCHEMA_VERSION, collect_provenance
+from grasp_type_bench.errors import GraspTypeBenchError, SegmentationError
+from grasp_type_bench.grasp_types import parse_grasp_type
+
+__all__ = ["run_trial"]
+
+_ENVS: dict[str, gym.Env] = {}
+_PLANNERS: dict[str, Any] = {}
+_OBSERVATIONS: dict[tuple[str, str, int], tuple[dict[str, np.ndarray], dict[str, Any]]] = {}
+_MAX_OBSERVATIONS = 8
+
+
+def _env_kwargs(protocol: BenchmarkProtocol) -> dict[str, Any]:
+    region = protocol.spawn_region
+    if region.yaw_range[1] - region.yaw_range[0] < 2 * math.pi - 1e-6:
+        raise GraspTypeBenchError(
+            f"protocol {protocol.name!r}: yaw_range {region.yaw_range} is not supported by "
+            f"{protocol.env_id}, which samples the full yaw circle"
+        )
+    (cx, cy), (sx, sy) = region.center_xy, region.size_xy
+    return {
+        "spawn_region": [[cx - sx / 2, cx + sx / 2], [cy - sy / 2, cy + sy / 2]],
+        "physics": protocol.physics_protocol,
+    }
+
+
+def _get_env(protocol: BenchmarkProtocol, object_id: str) -> gym.Env:
+    kwargs = _env_kwargs(protocol)
+    key = json.dumps([protocol.env_id, kwargs], sort_keys=True)
+    env = _ENVS.get(key)
+    if env is None:
+        env = gym.make(protocol.env_id, object_ids=[object_id], **kwargs)
+        _ENVS[key] = env
+    return env
+
+
+def _get_planner(name: str, kwargs: Mapping[str, Any]) -> Any:
+    from grasp_type_bench.planners import make_planner
+
+    key = json.dumps([name, kwargs], sort_keys=True)
+    planner = _PLANNERS.get(key)
+    if planner is None:
+        planner = make_planner(name, **dict(kwargs))
+        _PLANNERS[key] = planner
+    return planner
+
+
+def _observe(
+    env: gym.Env, protocol_hash: str, object_id: str, pose_seed: int
+) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    key = (protocol_hash, object_id, pose_seed)
+    obs, info = env.reset(seed=pose_seed, options={"object": object_id})
+    if key not in _OBSERVATIONS:
+        while len(_OBSERVATIONS) >= _MAX_OBSERVATIONS:
+            _OBSERVATIONS.pop(next(iter(_OBSERVATIONS)))
+        _OBSERVATIONS[key] = (obs, info)
+    return _OBSERVATIONS[key]
+
+
+def _asset_hashes(env: gym.Env, object_id: str) -> dict[str, str]:
+    asset = getattr(env.unwrapped, "_assets", {}).get(object_id)
+    provenance = getattr(asset, "provenance", {}) or {}
+    # the asset's provenance holds the mesh SHA-256 (datasets) or the recipe (built-ins) and
+    # the decomposition parameters: its hash identifies the simulated geometry
+    blob = json.dumps(provenance, sort_keys=True, default=str)
+    return {object_id: hashlib.sha256(blob.encode()).hexdigest()}
+
+
+def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
+    """Run one task (see :func:`grasp_type_bench.bench.runner.make_task`); returns a record dict."""
+    start = time.perf_counter()
+    protocol = BenchmarkProtocol.from_dict(task["protocol"])
+    object_id = str(task["object_id"])
+    requested = parse_grasp_type(task["requested_type"])
+    env = _get_env(protocol, object_id)
+    obs, _info = _observe(env, str(task["protocol_hash"]), object_id, int(task["pose_seed"]))
+    planner = _get_planner(str(task["planner"]), task.get("planner_kwargs") or {})
+    planner.reset(seed=int(task["planner_seed"]))
+    record: dict[str, Any] = {
+        "schema_version": RECORD_SCHEMA_VERSION,
+        "protocol_name": protocol.name,
+        "protocol_hash": task["protocol_hash"],
+        "planner": task["planner"],
+        "planner_version": str(planner.version),
+        "requested_type": requested.label,
+        "object_id": object_id,
+        "pose_index": int(task["pose_index"]),
+        "trial_index": int(task["trial_index"]),
+        "pose_seed": int(task["pose_seed"]),
+        "planner_seed": int(task["planner_seed"]),
+        "planned_type": "none",
+        "executed_type": "none",
+        "lift_success": False,
+        "in_hand": False,
+        "type_match": False,
+        "success": False,
+        "score": None,
+        "sim_time_s": 0.0,
+        "diagnostics": {},
+        "provenance": collect_provenance(protocol.physics_protocol, _asset_hashes(env, object_id)),
+    }
+    t_plan = time.perf_counter()
+    try:
+        plan = planner.plan(obs, grasp_type=requested)
+    except SegmentationError as exc:
+        record.update(failure_reason="segmentation_failed", diagnostics={"error": str(exc)})
+        plan = None
+    except GraspTypeBenchError as exc:
+        record.update(failure_reason="planning_failed", diagnostics={"error": str(exc)})
+        plan = None
+    record["planning_time_s"] = time.perf_counter() - t_plan
+    if plan is not None:
+        _obs, _reward, _term, _trunc, info = env.step(plan.to_action())
+        record.update(
+            planned_type=plan.grasp_type.label,
+            executed_type=info["executed_type"],
+            lift_success=bool(info["lift_success"]),
+            in_hand=bool(info["in_hand"]),
+            type_match=info["executed_type"] == requested.label,
+            score=None if plan.score is None else float(plan.score),
+            sim_time_s=float(info["sim_time"]),
+            diagnostics={
+                "plan": dict(plan.diagnostics),
+                "trial": {k: info[k] for k in ("contacts", "object_rise", "steps", "detail")},
+            },
+        )
+        success = record["lift_success"] and record["type_match"]
+        reason = info["failure_reason"]
+        if reason == "wrong_type" and success:  # planner planned another type than requested
+            reason = "none"
+        if reason == "none" and not success:
+            reason = "wrong_type"
+        record.update(success=success, failure_reason=reason)
+    record["wall_time_s"] = time.perf_counter() - start
+    return record
