@@ -1,4 +1,4 @@
-"""Command line of the learning stage: ``grasp-type-bench train`` (``collect`` joins it later).
+"""Command line of the learning stage: ``grasp-type-bench collect`` and ``grasp-type-bench train``.
 
 Heavy modules are imported inside the handlers so ``grasp-type-bench --help`` stays fast.
 """
@@ -13,7 +13,119 @@ __all__ = ["register"]
 
 def register(subparsers: Any) -> None:
     """Add the learning stage's subcommands to the top-level parser."""
+    _add_collect(subparsers)
     _add_train(subparsers)
+
+
+def _add_collect(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "collect",
+        help="collect grasp trials with the noisy heuristic in GraspType-v0 (resumable)",
+        description=(
+            "Run the heuristic sampler with noise on training objects (spawn region 'train'), one "
+            "sampled grasp per trial, and store every trial in npz shards under --out. Trial i of "
+            "a type depends only on (--seed, type, i), so a parallel run stores the same rows as "
+            "a serial one, and rerunning the same command resumes an interrupted run."
+        ),
+    )
+    p.add_argument(
+        "--objects",
+        default="builtin-train",
+        help="object set name (builtin-train, ycb-train, ...) or comma-separated object ids",
+    )
+    p.add_argument("--type", choices=("precision", "power", "both"), default="both")
+    p.add_argument("--trials", type=int, default=5000, help="trial budget per type [5000]")
+    p.add_argument("--out", required=True, help="collection directory (created or resumed)")
+    p.add_argument("--successes", type=int, default=None, help="stop each type at its K-th success")
+    p.add_argument("--workers", type=int, default=1, help="worker processes [1]")
+    p.add_argument("--seed", type=int, default=0, help="collection seed [0]")
+    p.add_argument("--shard-size", type=int, default=100, help="rows per shard file [100]")
+    p.add_argument(
+        "--heuristic",
+        default=None,
+        help="JSON object of heuristic sampler options replacing the collection defaults "
+        "(see docs/learning.md), e.g. '{\"thumb_j0\": 0.6}'",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_collect)
+
+
+def _collect(args: argparse.Namespace) -> int:
+    import json
+    import sys
+
+    from tqdm import tqdm
+
+    from grasp_type_bench.errors import ConfigError
+    from grasp_type_bench.learning.collection import (
+        COLLECTION_HEURISTIC,
+        CollectionConfig,
+        collect,
+        collection_types,
+        summary_lines,
+    )
+    from grasp_type_bench.objects import object_set
+
+    if args.heuristic is None:
+        heuristic = dict(COLLECTION_HEURISTIC)
+    else:
+        try:
+            heuristic = json.loads(args.heuristic)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(
+                f"--heuristic must be a JSON object, got {args.heuristic!r}: {exc}"
+            ) from None
+        if not isinstance(heuristic, dict):
+            raise ConfigError(f"--heuristic must be a JSON object, got {args.heuristic!r}")
+    if "," in args.objects or "/" in args.objects:
+        ids = tuple(o.strip() for o in args.objects.split(",") if o.strip())
+    else:
+        ids = tuple(object_set(args.objects))
+    types = collection_types(args.type)
+    config = CollectionConfig(
+        object_ids=ids,
+        grasp_types=types,
+        trials=args.trials,
+        successes=args.successes,
+        seed=args.seed,
+        workers=args.workers,
+        shard_size=args.shard_size,
+        heuristic=heuristic,
+    )
+    print(
+        f"collecting {'/'.join(t.label for t in types)} on {len(ids)} objects ({args.objects}), "
+        f"budget {args.trials} trials per type"
+        + (f", stop at {args.successes} successes" if args.successes else "")
+        + f", seed {args.seed}, {args.workers} worker(s), heuristic {json.dumps(heuristic)}",
+        file=sys.stderr,
+    )
+    bar = tqdm(
+        total=args.trials * len(types),
+        unit="trial",
+        file=sys.stderr,
+        disable=args.no_progress,
+        dynamic_ncols=True,
+    )
+
+    def progress(per_type: dict[str, Any], new: int) -> None:
+        # Trials already stored (a resumed run) count as done.
+        bar.update(sum(p.attempts for p in per_type.values()) - bar.n)
+        bar.set_postfix_str(
+            ", ".join(
+                f"{label} {p.successes}/{p.attempts} ({100 * p.success_rate:.1f} %)"
+                for label, p in per_type.items()
+            ),
+            refresh=False,
+        )
+
+    try:
+        summary = collect(config, args.out, progress=progress)
+    finally:
+        bar.close()
+    print(f"ran {summary.new_trials} new trials")
+    for line in summary_lines(summary, types):
+        print(line)
+    return 0
 
 
 def _add_train(subparsers: Any) -> None:

@@ -26,8 +26,8 @@ class CameraConfig:
         max_range: Farthest valid depth [m] (Kinect v2: 4.5); farther returns read 0.
     """
 
-    position: tuple[float, float, float] = (1.5, 0.0, 1.4)
-    target: tuple[float, float, float] = (0.65, 0.0, 0.65)
+    position: tuple[float, float, float] = (1.3, 0.0, 1.55)
+    target: tuple[float, float, float] = (0.65, 0.0, 0.62)
     width: int = 512
     height: int = 424
     focal_px: float = 365.5

@@ -1,0 +1,248 @@
+"""Env throughput: grasp trials per second per core, and the env's overhead over bare physics.
+
+For GraspType-v0 (arm) and GraspTypeFloating-v0 (floating hand), on the built-in chips can (one
+convex geom, primitive-like) and on the CoACD-decomposed YCB 006 mustard bottle and 019 pitcher
+(needs ``GRASP_TYPE_BENCH_YCB``), each trial is one ``reset`` (object standing upright at a random
+spot of a 10 x 20 cm patch, settle, park, depth render) plus one ``step`` with a scripted power side
+grasp computed from the true pose (as in the env tests), which reaches the close and lift phases.
+
+Reported per configuration (best of ``--repeats`` blocks of ``--trials`` trials):
+
+* trials/s on one core = 1 / mean(reset + step wall time);
+* overhead = trial wall time / time spent inside ``mujoco.mj_step`` during that trial (the bare
+  physics cost of the same steps; everything else is IK, control, contacts, rendering, Python);
+* outcomes of the trials (failure reasons), so a fast-but-failing grasp is visible.
+
+Then a cProfile of one block on the arm with the decomposed mustard bottle (top 10 cumulative).
+
+    OMP_NUM_THREADS=1 MUJOCO_GL=egl GRASP_TYPE_BENCH_YCB=/path/to/ycb \\
+        .venv/bin/python benchmarks/bench_env.py [--trials 10] [--repeats 3] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"  # one core: before numpy is imported
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import argparse  # noqa: E402
+import collections  # noqa: E402
+import cProfile  # noqa: E402
+import io  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import pstats  # noqa: E402
+import time  # noqa: E402
+from typing import Any  # noqa: E402
+
+import gymnasium as gym  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+import grasp_type_bench  # noqa: E402, F401  (registers the envs)
+from grasp_type_bench.sim import constants as C  # noqa: E402
+from grasp_type_bench.sim.executor import TrialConfig  # noqa: E402
+from grasp_type_bench.sim.hand_control import CloseConfig  # noqa: E402
+from grasp_type_bench.sim.scripted import side_grasp_pose  # noqa: E402
+
+#: Object positions [m]: where the scripted side grasp is reachable for every object.
+PATCH = ((0.58, 0.64), (-0.05, 0.05))
+
+
+class StepTimer:
+    """Wraps ``mujoco.mj_step`` to add up the time spent inside it (and the steps taken)."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.steps = 0
+        self._orig = mujoco.mj_step
+
+    def __enter__(self) -> StepTimer:
+        orig = self._orig
+
+        def timed(m: Any, d: Any, nstep: int = 1) -> None:
+            t0 = time.perf_counter()
+            orig(m, d, nstep)
+            self.seconds += time.perf_counter() - t0
+            self.steps += nstep
+
+        mujoco.mj_step = timed
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        mujoco.mj_step = self._orig
+
+
+# --- scripted actions (copied from tests/envs/env_helpers.py: benchmarks do not import tests)
+def upright_pose(env: Any, object_id: str, xy: tuple[float, float]) -> np.ndarray:
+    """World pose standing the object on its mesh base (mesh z up) at ``xy`` [m]."""
+    asset = env.unwrapped._assets[object_id]
+    pose = np.eye(4)
+    pose[:3, 3] = [xy[0], xy[1], C.TABLE_TOP_Z + 0.001 - float(asset.vertices[:, 2].min())]
+    return pose
+
+
+def power_side_action(env: Any, info: dict[str, Any], thumb_rotation: float = 0.9) -> dict:
+    """Scripted power side grasp on the object of ``info`` (from its true pose)."""
+    pose = np.asarray(info["object_pose"])
+    verts = env.unwrapped._assets[info["object_id"]].vertices @ pose[:3, :3].T + pose[:3, 3]
+    lo, hi = verts.min(axis=0), verts.max(axis=0)
+    centre = (lo + hi) / 2.0
+    centre[2] = min(centre[2], C.TABLE_TOP_Z + 0.08)
+    palm, preshape = side_grasp_pose(centre, radius=(hi - lo)[0] / 2.0, gap=0.01)
+    preshape[6] = thumb_rotation
+    return {"grasp_type": 1, "palm_pose": palm, "preshape": preshape}
+
+
+def run_block(env: Any, object_id: str, trials: int, seed: int) -> dict[str, Any]:
+    """``trials`` reset + step pairs; wall and physics time, steps and outcomes."""
+    rng = np.random.default_rng(seed)
+    wall = reset_s = 0.0
+    outcomes: collections.Counter[str] = collections.Counter()
+    with StepTimer() as timer:
+        for k in range(trials):
+            xy = (float(rng.uniform(*PATCH[0])), float(rng.uniform(*PATCH[1])))
+            options = {"object": object_id, "pose": upright_pose(env, object_id, xy)}
+            t0 = time.perf_counter()
+            _obs, info = env.reset(seed=seed + k, options=options)
+            t1 = time.perf_counter()
+            _obs, _r, _term, _trunc, out = env.step(power_side_action(env, info))
+            wall += time.perf_counter() - t0
+            reset_s += t1 - t0
+            outcomes[out["failure_reason"]] += 1
+    return {
+        "trial_ms": 1000 * wall / trials,
+        "reset_ms": 1000 * reset_s / trials,
+        "steps_per_trial": timer.steps / trials,
+        "physics_ms": 1000 * timer.seconds / trials,
+        "overhead": wall / timer.seconds,
+        "outcomes": dict(outcomes),
+    }
+
+
+def bench(
+    env_id: str, object_id: str, trials: int, repeats: int, trial: TrialConfig
+) -> dict[str, Any]:
+    env = gym.make(env_id, object_ids=[object_id], trial=trial)
+    try:
+        run_block(env, object_id, 1, seed=999)  # warm-up: compile, GL context, caches
+        blocks = [run_block(env, object_id, trials, seed=100 * r) for r in range(repeats)]
+    finally:
+        env.close()
+    best = min(blocks, key=lambda b: b["trial_ms"])
+    outcomes: collections.Counter[str] = collections.Counter()
+    for b in blocks:
+        outcomes.update(b["outcomes"])
+    return {
+        "env": env_id,
+        "object": object_id,
+        **{k: v for k, v in best.items() if k != "outcomes"},
+        "trials_per_s": 1000.0 / best["trial_ms"],
+        "min_overhead": min(b["overhead"] for b in blocks),
+        "outcomes": dict(outcomes),
+    }
+
+
+def profile(env_id: str, object_id: str, trials: int, trial: TrialConfig) -> str:
+    env = gym.make(env_id, object_ids=[object_id], trial=trial)
+    try:
+        run_block(env, object_id, 1, seed=999)
+        prof = cProfile.Profile()
+        prof.enable()
+        run_block(env, object_id, trials, seed=0)
+        prof.disable()
+    finally:
+        env.close()
+    out = io.StringIO()
+    stats = pstats.Stats(prof, stream=out).strip_dirs()
+    stats.sort_stats("cumulative").print_stats(10)
+    stats.sort_stats("tottime").print_stats(10)
+    return out.getvalue()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--trials", type=int, default=10, help="trials per block")
+    parser.add_argument("--repeats", type=int, default=3, help="blocks; the best is reported")
+    parser.add_argument("--no-profile", action="store_true", help="skip the cProfile run")
+    parser.add_argument("--json", default=None, help="also write the rows to this JSON file")
+    parser.add_argument(
+        "--stall-speed",
+        type=float,
+        default=None,
+        help="what-if: CloseConfig.stall_speed [rad/s] (default: the env's)",
+    )
+    parser.add_argument(
+        "--close-timeout",
+        type=float,
+        default=None,
+        help="what-if: CloseConfig.timeout [s] (default: the env's)",
+    )
+    args = parser.parse_args()
+    changes = {
+        k: v
+        for k, v in (("stall_speed", args.stall_speed), ("timeout", args.close_timeout))
+        if v is not None
+    }
+    trial = TrialConfig(close=CloseConfig(**changes))
+    objects = ["builtin/chips_can"]
+    if os.environ.get("GRASP_TYPE_BENCH_YCB"):
+        objects += ["006_mustard_bottle", "019_pitcher_base"]
+    rows = [
+        bench(env_id, oid, args.trials, args.repeats, trial)
+        for env_id in ("GraspType-v0", "GraspTypeFloating-v0")
+        for oid in objects
+    ]
+    load = os.getloadavg()
+    print(
+        f"MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, "
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average "
+        f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; best of {args.repeats} x {args.trials} "
+        f"trials, one process, one thread; closing controller {trial.close}\n"
+    )
+    print(
+        "| env | object | trials/s/core | trial [ms] | of which reset [ms] | steps/trial "
+        "| mj_step time [ms] | overhead (wall / mj_step) | outcomes (all blocks) |"
+    )
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
+    for r in rows:
+        outcomes = ", ".join(f"{k} {v}" for k, v in sorted(r["outcomes"].items()))
+        print(
+            f"| {r['env']} | {r['object']} | {r['trials_per_s']:.2f} | {r['trial_ms']:.0f} | "
+            f"{r['reset_ms']:.0f} | {r['steps_per_trial']:.0f} | {r['physics_ms']:.0f} | "
+            f"{r['overhead']:.2f}x | {outcomes} |"
+        )
+    arm_ycb = [r for r in rows if r["env"] == "GraspType-v0" and not r["object"].startswith("b")]
+    if arm_ycb:
+        worst_rate = min(r["trials_per_s"] for r in arm_ycb)
+        worst_over = max(r["overhead"] for r in rows)
+        print(
+            f"\nTargets: >= 5 trials/s/core with the arm on decomposed YCB: worst "
+            f"{worst_rate:.2f} ({'met' if worst_rate >= 5 else 'NOT met'}); overhead < 1.2x: "
+            f"worst {worst_over:.2f}x ({'met' if worst_over < 1.2 else 'NOT met'})"
+        )
+    prof_text = ""
+    if not args.no_profile:
+        target = "006_mustard_bottle" if "006_mustard_bottle" in objects else objects[0]
+        prof_text = profile("GraspType-v0", target, args.trials, trial)
+        print(f"\ncProfile of {args.trials} trials, GraspType-v0 on {target}:\n")
+        print(prof_text)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(
+                {
+                    "mujoco": mujoco.__version__,
+                    "load_average": load,
+                    "rows": rows,
+                    "close_config": str(trial.close),
+                    "profile": prof_text,
+                },
+                fh,
+                indent=1,
+            )
+
+
+if __name__ == "__main__":
+    main()

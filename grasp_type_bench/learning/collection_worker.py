@@ -1,0 +1,195 @@
+"""One data-collection trial, the per-trial seeds and the data protocol (hash) of a collection.
+
+Everything a worker process needs lives here, so the ``spawn`` start method only has to import
+this module. A trial is fully determined by ``(seed, grasp type, index)``: the env and the
+heuristic are both reset with the trial's own seed and one noisy candidate is executed, so a
+parallel collection produces exactly the rows of a serial one.
+
+Worker processes set ``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS`` and ``LP_NUM_THREADS`` to 1
+(the parent puts them in the environment it spawns workers with, before they import numpy).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from grasp_type_bench.grasp_types import GraspType
+
+__all__ = [
+    "ENV_ID",
+    "SEGMENTATION_FAILED",
+    "WORKER_THREAD_VARS",
+    "TrialSpec",
+    "data_protocol",
+    "data_protocol_hash",
+    "init_worker",
+    "run_trial",
+    "trial_seed",
+]
+
+#: Gymnasium id the collector runs.
+ENV_ID = "GraspType-v0"
+#: ``failure_reason`` of a trial whose depth image could not be segmented (no grasp planned).
+SEGMENTATION_FAILED = "segmentation_failed"
+#: Thread-count variables every worker process gets set to 1 (one process per core).
+WORKER_THREAD_VARS: tuple[str, ...] = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS")
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """Which trial to run.
+
+    Attributes:
+        grasp_type: Grasp type code (``GraspType`` value) to plan and execute.
+        index: Trial index within that type's stream (0, 1, ...).
+        seed: The trial's seed (:func:`trial_seed`), used for ``env.reset`` and the heuristic.
+    """
+
+    grasp_type: int
+    index: int
+    seed: int
+
+
+def trial_seed(seed: int, grasp_type: GraspType | int, index: int) -> int:
+    """Seed of trial ``index`` of ``grasp_type``'s stream in a collection seeded ``seed``.
+
+    Equal to ``SeedSequence(seed).spawn(2)[grasp_type].spawn(index + 1)[index]``'s first 64-bit
+    word: each type has its own stream of independent child seeds, and a trial's seed depends
+    only on ``(seed, grasp_type, index)``.
+    """
+    seq = np.random.SeedSequence(int(seed), spawn_key=(int(grasp_type), int(index)))
+    return int(seq.generate_state(1, np.uint64)[0])
+
+
+def _jsonable(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def data_protocol(env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Everything about the env that changes the collected data, as a JSON-serialisable dict.
+
+    Covers the env id, the physics protocol (its settings and hash), the camera, the trial
+    settings (timing, thresholds, closing controller, type rule), the spawn region and whether
+    the hand is on the arm. Not the objects (stored per trial) and not the sampler settings
+    (recorded in the collection manifest): a model trained on this data is valid in any env
+    with the same protocol.
+
+    Args:
+        env_kwargs: ``GraspType-v0`` keyword arguments (``spawn_region``, ``camera``,
+            ``physics``, ``trial``, ``arm``); missing ones take the env's defaults.
+    """
+    from grasp_type_bench.envs.config import camera_config, spawn_region, trial_config
+    from grasp_type_bench.sim.physics import physics_protocol
+
+    kw = dict(env_kwargs or {})
+    physics = physics_protocol(kw.get("physics", "v0"))
+    arm = bool(kw.get("arm", True))
+    return {
+        "env_id": ENV_ID if arm else "GraspTypeFloating-v0",
+        "physics": physics.to_dict(),
+        "physics_hash": physics.hash(),
+        "camera": _jsonable(camera_config(kw.get("camera"))),
+        "trial": _jsonable(trial_config(kw.get("trial"))),
+        "spawn_region": spawn_region(kw.get("spawn_region", "test")).to_list(),
+        "arm": arm,
+    }
+
+
+def data_protocol_hash(env_kwargs: Mapping[str, Any] | None = None) -> str:
+    """SHA-256 (hex) of the canonical JSON of :func:`data_protocol` ``(env_kwargs)``."""
+    blob = json.dumps(data_protocol(env_kwargs), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+# ------------------------------------------------------------------------------ worker state
+_STATE: dict[str, Any] = {}
+
+
+def init_worker(env_kwargs: Mapping[str, Any], heuristic_options: Mapping[str, Any]) -> None:
+    """Build this process's env (one for all its trials) and heuristic sampler."""
+    import gymnasium as gym
+
+    import grasp_type_bench.envs  # noqa: F401  (registers the env ids)
+    from grasp_type_bench.planners.heuristic import HeuristicPlanner
+
+    close_worker()
+    kw = dict(env_kwargs)
+    env_id = ENV_ID if kw.pop("arm", True) else "GraspTypeFloating-v0"
+    _STATE["env"] = gym.make(env_id, **kw)
+    _STATE["heuristic"] = HeuristicPlanner(**dict(heuristic_options))
+
+
+def close_worker() -> None:
+    """Close this process's env, if any."""
+    env = _STATE.pop("env", None)
+    _STATE.pop("heuristic", None)
+    if env is not None:
+        env.close()
+
+
+def run_trial(spec: TrialSpec) -> dict[str, Any]:
+    """Run one trial in this process's env (:func:`init_worker` first).
+
+    Returns:
+        A record: ``grasp_type``, ``index``, ``seed``, ``object_id``, ``object_pose`` (4, 4),
+        ``resting_index``, ``spawn_xy`` (2,), ``spawn_yaw``, ``failure_reason`` and, unless
+        segmentation failed (``planned`` False): ``theta`` (14,), ``grid`` (20, 20, 20) bool,
+        ``executed_type`` code (-1 for none), ``lift_success``, ``type_match``, ``success``,
+        ``face``.
+    """
+    from grasp_type_bench.errors import SegmentationError
+    from grasp_type_bench.perception import theta_from_world
+
+    env, heuristic = _STATE["env"], _STATE["heuristic"]
+    gtype = GraspType(spec.grasp_type)
+    obs, info = env.reset(seed=spec.seed)
+    heuristic.reset(seed=spec.seed)
+    spawn = info.get("spawn", {})
+    record: dict[str, Any] = {
+        "grasp_type": int(gtype),
+        "index": int(spec.index),
+        "seed": int(spec.seed),
+        "object_id": str(info["object_id"]),
+        "object_pose": np.asarray(info["object_pose"], dtype=np.float64),
+        "resting_index": int(spawn.get("resting_index", -1)),
+        "spawn_xy": np.asarray(spawn.get("xy", (np.nan, np.nan)), dtype=np.float64),
+        "spawn_yaw": float(spawn.get("yaw", np.nan)),
+    }
+    try:
+        features = heuristic.features(obs)
+    except SegmentationError:
+        record.update(planned=False, failure_reason=SEGMENTATION_FAILED)
+        return record
+    camera_position = np.asarray(obs["camera_pose"], dtype=np.float64)[:3, 3]
+    plan = heuristic.sample_features(features, camera_position, 1, gtype)[0]
+    _, _, _, _, out = env.step(plan.to_action())
+    executed = {t.label: int(t) for t in GraspType}.get(str(out["executed_type"]), -1)
+    record.update(
+        planned=True,
+        theta=theta_from_world(plan.palm_pose, plan.preshape, features.frame),
+        grid=np.asarray(features.grid, dtype=np.bool_),
+        executed_type=executed,
+        lift_success=bool(out["lift_success"]),
+        type_match=bool(out["type_match"]),
+        success=bool(out["success"]),
+        failure_reason=str(out["failure_reason"]),
+        face=str(plan.diagnostics.get("face", "")),
+    )
+    return record
