@@ -107,7 +107,9 @@ def test_palm_sits_the_standoff_outside_every_face(upright_obs, box_fit, gtype, 
         if name == "-x":
             assert distance > 0.0, name
         else:
-            assert distance == pytest.approx(standoff, abs=0.012), name
+            # partial-view boxes are off by up to ~1.5 cm (view dependent); upright fits are tighter
+            tol = 0.015 if box_fit == "perception" else 0.012
+            assert distance == pytest.approx(standoff, abs=tol), name
 
 
 # The perception box follows the principal axes of a partial view: it tilts by 10-15° here.
