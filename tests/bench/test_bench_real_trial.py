@@ -1,0 +1,41 @@
+"""The real trial function (GraspType-v0 + registered planners) through the runner."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from grasp_type_bench.bench.protocol import get_protocol
+from grasp_type_bench.bench.records import TrialRecord
+from grasp_type_bench.bench.runner import make_task, run_benchmark
+from grasp_type_bench.bench.trial import run_trial
+
+
+def _records(path: Path) -> list[dict]:
+    rows = [json.loads(line) for line in (path / "results.jsonl").read_text().splitlines() if line]
+    recs = [TrialRecord.from_dict(r).comparable_dict() for r in rows if "planner" in r]
+    return sorted(
+        recs, key=lambda r: (r["planner"], r["requested_type"], r["object_id"], r["pose_index"])
+    )
+
+
+def test_serial_and_local_backends_give_identical_records(tmp_path: Path) -> None:
+    protocol = get_protocol("smoke")
+    run_benchmark(protocol, ["heuristic"], tmp_path / "serial", backend="serial")
+    run_benchmark(protocol, ["heuristic"], tmp_path / "local", backend="local", workers=2)
+    serial, local = _records(tmp_path / "serial"), _records(tmp_path / "local")
+    assert len(serial) == 2 * 2 == len(local)  # 2 objects x 1 pose x 2 types
+    for a, b in zip(serial, local, strict=True):
+        a["provenance"].pop("git_revision"), b["provenance"].pop("git_revision")
+        assert a == b
+
+
+def test_trial_is_deterministic_and_records_validate() -> None:
+    protocol = get_protocol("smoke")
+    task = make_task(protocol, "heuristic", "power", protocol.object_ids[0], 0, 0)
+    first, second = run_trial(task), run_trial(task)
+    rec = TrialRecord.from_dict(first)
+    assert rec.protocol_hash == protocol.hash()
+    assert rec.planned_type in ("power", "none")
+    assert TrialRecord.from_dict(second).comparable_dict() == rec.comparable_dict()
+    assert rec.provenance["asset_hashes"][protocol.object_ids[0]]

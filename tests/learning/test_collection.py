@@ -1,0 +1,225 @@
+"""Data collection in the real env: serial == parallel, SIGKILL + resume, shard format, seeds."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from grasp_type_bench.errors import ConfigError  # noqa: E402
+from grasp_type_bench.grasp_types import GraspType  # noqa: E402
+from grasp_type_bench.learning.collection import (  # noqa: E402
+    MANIFEST_NAME,
+    UNPLANNED_SCHEMA,
+    CollectionConfig,
+    collect,
+    stored_trials,
+)
+from grasp_type_bench.learning.collection_worker import (  # noqa: E402
+    SEGMENTATION_FAILED,
+    data_protocol,
+    data_protocol_hash,
+    trial_seed,
+)
+from grasp_type_bench.learning.dataset import (  # noqa: E402
+    DATASET_SCHEMA,
+    DATASET_SCHEMA_VERSION,
+    GraspDataset,
+    load_dataset,
+)
+from grasp_type_bench.learning.errors import DatasetError  # noqa: E402
+
+OBJECTS = ("builtin/box_cube", "builtin/can_soup")
+HEURISTIC = {"thumb_j0": 0.6}
+TRIALS = 3  # per type
+
+
+def _config(**kw: object) -> CollectionConfig:
+    base: dict[str, object] = {
+        "object_ids": OBJECTS,
+        "trials": TRIALS,
+        "seed": 7,
+        "shard_size": 2,
+        "heuristic": HEURISTIC,
+    }
+    base.update(kw)
+    return CollectionConfig(**base)  # type: ignore[arg-type]
+
+
+def _sorted(ds: GraspDataset) -> GraspDataset:
+    return ds.subset(np.lexsort((ds.extras["trial_index"], ds.planned_type)))
+
+
+def _assert_same(a: GraspDataset, b: GraspDataset) -> None:
+    a, b = _sorted(a), _sorted(b)
+    assert len(a) == len(b)
+    for name in ("theta", "planned_type", "executed_type", "label", "grids"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert set(a.extras) == set(b.extras)
+    for key in a.extras:
+        np.testing.assert_array_equal(a.extras[key], b.extras[key], err_msg=key)
+    assert a.protocol_hash == b.protocol_hash
+
+
+@pytest.fixture(scope="module")
+def serial_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("serial")
+    summary = collect(_config(workers=1), out)
+    assert summary.new_trials == 2 * TRIALS
+    return out
+
+
+def test_parallel_run_stores_the_same_rows_as_a_serial_run(
+    serial_run: Path, tmp_path: Path
+) -> None:
+    summary = collect(_config(workers=2, shard_size=3), tmp_path)
+    assert summary.new_trials == 2 * TRIALS
+    _assert_same(load_dataset(serial_run), load_dataset(tmp_path))
+    # Every trial of each type's stream, once, with its derived seed.
+    ds = load_dataset(serial_run)
+    for t in GraspType:
+        mine = ds.planned_type == int(t)
+        idx = np.sort(ds.extras["trial_index"][mine])
+        np.testing.assert_array_equal(idx, np.arange(TRIALS))
+        seeds = ds.extras["seed"][mine][np.argsort(ds.extras["trial_index"][mine])]
+        assert [int(s) for s in seeds] == [trial_seed(7, t, i) for i in range(TRIALS)]
+    assert set(ds.extras["object_id"].tolist()) <= set(OBJECTS)
+
+
+def test_shards_load_without_pickle_and_carry_schema_and_protocol(serial_run: Path) -> None:
+    shards = sorted(serial_run.glob("shard-*.npz"))
+    assert len(shards) == 3  # 6 rows, 2 per shard
+    expected = data_protocol_hash({"spawn_region": "train"})
+    for path in shards:
+        with np.load(path, allow_pickle=False) as data:
+            assert str(data["schema"]) == DATASET_SCHEMA
+            assert int(data["schema_version"]) == DATASET_SCHEMA_VERSION
+            assert str(data["protocol_hash"]) == expected
+            assert data["grids"].dtype == np.bool_ and data["grids"].shape[1:] == (20, 20, 20)
+            assert data["theta"].shape[1] == 14
+            for key in ("object_pose", "seed", "trial_index", "failure_reason", "lift_success"):
+                assert f"extra/{key}" in data.files
+    manifest = json.loads((serial_run / MANIFEST_NAME).read_text())
+    assert manifest["protocol_hash"] == expected
+    assert manifest["protocol"] == data_protocol({"spawn_region": "train"})
+    assert manifest["heuristic"] == HEURISTIC
+
+
+def test_sigkill_mid_run_then_resume_loses_and_duplicates_nothing(
+    serial_run: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "killed"
+    cmd = [
+        sys.executable,
+        "-m",
+        "grasp_type_bench.cli",
+        "collect",
+        "--objects",
+        ",".join(OBJECTS),
+        "--type",
+        "both",
+        "--trials",
+        str(TRIALS),
+        "--seed",
+        "7",
+        "--shard-size",
+        "1",
+        "--heuristic",
+        json.dumps(HEURISTIC),
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list(out.glob("shard-*.npz"))) < 2:
+            assert proc.poll() is None, "the collector finished before it could be killed"
+            assert time.monotonic() < deadline, "the collector wrote no shards in 60 s"
+            time.sleep(0.01)
+        os.kill(proc.pid, signal.SIGKILL)
+        assert proc.wait(timeout=30) == -signal.SIGKILL
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    stored = len(stored_trials(out))
+    assert 2 <= stored < 2 * TRIALS
+    summary = collect(_config(workers=1, shard_size=1), out)
+    assert summary.new_trials == 2 * TRIALS - stored
+    _assert_same(load_dataset(serial_run), load_dataset(out))
+    again = collect(_config(workers=1), out)  # nothing left to do
+    assert again.new_trials == 0
+
+
+def test_resume_with_other_settings_is_refused(serial_run: Path) -> None:
+    with pytest.raises(DatasetError, match=r"collected with other settings \(seed differ\)"):
+        collect(_config(seed=8), serial_run)
+
+
+def test_successes_target_stops_each_type_identically_serial_and_parallel(
+    tmp_path: Path,
+) -> None:
+    config = {"trials": 8, "successes": 1, "grasp_types": (GraspType.POWER,), "seed": 3}
+    a = collect(_config(workers=1, **config), tmp_path / "a")
+    b = collect(_config(workers=2, **config), tmp_path / "b")
+    _assert_same(load_dataset(tmp_path / "a"), load_dataset(tmp_path / "b"))
+    pa, pb = a.per_type["power"], b.per_type["power"]
+    assert pa == pb
+    labels = _sorted(load_dataset(tmp_path / "a")).label
+    if pa.attempts_to_target is not None:  # the K-th success is the last stored row
+        assert pa.successes == 1 and labels[-1] and pa.attempts == pa.attempts_to_target
+    else:
+        assert pa.attempts == 8 and not labels.any()
+
+
+def test_segmentation_failures_are_stored_as_failed_trials(tmp_path: Path) -> None:
+    heuristic = {**HEURISTIC, "perception": {"min_object_points": 10**9}}
+    summary = collect(
+        _config(trials=2, grasp_types=("precision",), heuristic=heuristic), tmp_path
+    )
+    assert summary.failure_reasons == {SEGMENTATION_FAILED: 2}
+    assert summary.per_type["precision"].attempts == 2
+    shards = sorted((tmp_path / "unplanned").glob("shard-*.npz"))
+    assert shards and not list(tmp_path.glob("shard-*.npz"))
+    with np.load(shards[0], allow_pickle=False) as data:
+        assert str(data["schema"]) == UNPLANNED_SCHEMA
+        assert data["extra/failure_reason"].tolist() == [SEGMENTATION_FAILED] * 2
+        assert data["extra/object_pose"].shape == (2, 4, 4)
+    assert collect(
+        _config(trials=2, grasp_types=("precision",), heuristic=heuristic), tmp_path
+    ).new_trials == 0
+
+
+def test_trial_seeds_follow_seed_sequence_spawn() -> None:
+    children = np.random.SeedSequence(5).spawn(2)[1].spawn(4)
+    assert trial_seed(5, GraspType.POWER, 3) == int(children[3].generate_state(1, np.uint64)[0])
+    assert trial_seed(5, 0, 3) != trial_seed(5, 1, 3) != trial_seed(6, 1, 3)
+
+
+def test_data_protocol_hash_covers_what_changes_the_data() -> None:
+    base = data_protocol_hash({"spawn_region": "train"})
+    assert base == data_protocol_hash({"spawn_region": "train", "physics": "v0"})
+    assert base != data_protocol_hash({"spawn_region": "test"})
+    assert base != data_protocol_hash({"spawn_region": "train", "trial": {"lift_height": 0.1}})
+    assert base != data_protocol_hash({"spawn_region": "train", "camera": {"focal_px": 300.0}})
+    assert base != data_protocol_hash({"spawn_region": "train", "arm": False})
+    proto = data_protocol({"spawn_region": "train"})
+    assert proto["env_id"] == "GraspType-v0" and len(proto["physics_hash"]) == 64
+
+
+def test_config_errors_name_the_value() -> None:
+    with pytest.raises(ConfigError, match=r"CollectionConfig.trials must be a positive integer, got 0"):
+        _config(trials=0)
+    with pytest.raises(ConfigError, match=r"must not set 'object_set'"):
+        _config(env_kwargs={"object_set": "ycb-train"})
