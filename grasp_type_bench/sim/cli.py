@@ -26,27 +26,18 @@ def register(subparsers: Any) -> None:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    import mujoco
-    import numpy as np
-
     from grasp_type_bench.grasp_types import GraspType
     from grasp_type_bench.sim import constants as C
-    from grasp_type_bench.sim.executor import GraspExecutor
-    from grasp_type_bench.sim.primitives import PrimitiveObject
-    from grasp_type_bench.sim.scripted import side_grasp_pose
+    from grasp_type_bench.sim.scripted import (
+        calibration_cylinder,
+        settled_primitive_scene,
+        side_grasp_pose,
+    )
 
     arm = not args.floating
-    obj = PrimitiveObject(kind="cylinder", size=(0.035, 0.1), mass=0.5)
+    obj = calibration_cylinder()
     t0 = time.perf_counter()
-    from grasp_type_bench.sim.scene import build_model
-
-    model = build_model(obj, arm=arm)
-    data = mujoco.MjData(model)
-    executor = GraspExecutor(model, arm=arm)
-    data.joint(C.OBJECT_JOINT).qpos = [0.6, 0.0, C.TABLE_TOP_Z + obj.half_height + 1e-3, 1, 0, 0, 0]
-    executor.driver.park(data)
-    executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
-    mujoco.mj_step(model, data, nstep=200)
+    _model, data, executor = settled_primitive_scene(obj, arm=arm)
     build_s = time.perf_counter() - t0
     pose, preshape = side_grasp_pose(data.body(C.OBJECT_BODY).xpos.copy(), radius=0.035, gap=0.01)
     t1 = time.perf_counter()

@@ -5,7 +5,18 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-__all__ = ["palm_quat", "side_grasp_pose", "top_grasp_pose"]
+from grasp_type_bench.sim import constants as C
+from grasp_type_bench.sim.executor import GraspExecutor
+from grasp_type_bench.sim.primitives import PrimitiveObject
+from grasp_type_bench.sim.scene import build_model
+
+__all__ = [
+    "calibration_cylinder",
+    "palm_quat",
+    "settled_primitive_scene",
+    "side_grasp_pose",
+    "top_grasp_pose",
+]
 
 #: Preshape of the scripted grasps: fingers slightly flexed, thumb opposed (rad, preshape order).
 SCRIPTED_PRESHAPE = np.array([0.0, 0.3, 0.0, 0.3, 0.0, 0.3, 1.396, 0.6])
@@ -47,3 +58,24 @@ def top_grasp_pose(
     quat = palm_quat(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))
     pos = center + np.array([0.0, 0.0, height / 2.0 + standoff])
     return np.concatenate([pos, quat]), SCRIPTED_PRESHAPE.copy()
+
+
+#: The calibration cylinder of the demo, tests and physics benchmarks: 7 cm x 20 cm, 0.5 kg.
+def calibration_cylinder(mass: float = 0.5) -> PrimitiveObject:
+    """The upright test cylinder (diameter 7 cm, height 20 cm) at ``mass`` [kg]."""
+    return PrimitiveObject(kind="cylinder", size=(0.035, 0.1), mass=mass)
+
+
+def settled_primitive_scene(
+    obj: PrimitiveObject, arm: bool = True, xy: tuple[float, float] = (0.6, 0.0)
+) -> tuple[mujoco.MjModel, mujoco.MjData, GraspExecutor]:
+    """Compile a scene with ``obj`` standing at ``xy`` [m], robot parked, and let it settle."""
+    model = build_model(obj, arm=arm)
+    data = mujoco.MjData(model)
+    executor = GraspExecutor(model, arm=arm)
+    z = C.TABLE_TOP_Z + obj.half_height + 1e-3
+    data.joint(C.OBJECT_JOINT).qpos = [xy[0], xy[1], z, 1.0, 0.0, 0.0, 0.0]
+    executor.driver.park(data)
+    executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
+    mujoco.mj_step(model, data, nstep=200)
+    return model, data, executor

@@ -12,7 +12,12 @@ from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.executor import GraspExecutor
 from grasp_type_bench.sim.primitives import PrimitiveObject
 from grasp_type_bench.sim.scene import build_model
-from grasp_type_bench.sim.scripted import side_grasp_pose, top_grasp_pose
+from grasp_type_bench.sim.scripted import (
+    calibration_cylinder,
+    settled_primitive_scene,
+    side_grasp_pose,
+    top_grasp_pose,
+)
 
 
 def _home(model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -59,14 +64,8 @@ def test_arm_holds_home_pose_under_gravity() -> None:
 def _settled_cylinder(
     arm: bool,
 ) -> tuple[mujoco.MjModel, mujoco.MjData, GraspExecutor, PrimitiveObject]:
-    obj = PrimitiveObject(kind="cylinder", size=(0.035, 0.1), mass=0.5)
-    model = build_model(obj, arm=arm)
-    data = mujoco.MjData(model)
-    executor = GraspExecutor(model, arm=arm)
-    data.joint(C.OBJECT_JOINT).qpos = [0.6, 0.0, C.TABLE_TOP_Z + obj.half_height + 1e-3, 1, 0, 0, 0]
-    executor.driver.park(data)
-    executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
-    mujoco.mj_step(model, data, nstep=200)
+    obj = calibration_cylinder()
+    model, data, executor = settled_primitive_scene(obj, arm=arm)
     return model, data, executor, obj
 
 
