@@ -13,8 +13,6 @@ def register_envs() -> None:
     """Register the env ids (idempotent). Called on ``import grasp_type_bench``."""
     entry = "grasp_type_bench.envs.grasp_type_env:GraspTypeEnv"
     if "GraspType-v0" not in gym.registry:
-        gym.register(id="GraspType-v0", entry_point=entry, max_episode_steps=1)
+        gym.register(id="GraspType-v0", entry_point=entry)
     if "GraspTypeFloating-v0" not in gym.registry:
-        gym.register(
-            id="GraspTypeFloating-v0", entry_point=entry, max_episode_steps=1, kwargs={"arm": False}
-        )
+        gym.register(id="GraspTypeFloating-v0", entry_point=entry, kwargs={"arm": False})

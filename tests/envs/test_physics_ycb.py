@@ -33,8 +33,8 @@ def _reset_upright(env: gym.Env, object_id: str) -> dict:
 @pytest.mark.parametrize("object_id", ["019_pitcher_base", "006_mustard_bottle"])
 def test_scripted_power_grasp_lifts_ycb_object(ycb_env: gym.Env, object_id: str) -> None:
     info = _reset_upright(ycb_env, object_id)
-    _obs, reward, terminated, _trunc, out = ycb_env.step(power_side_action(ycb_env, info))
-    assert terminated
+    _obs, reward, terminated, truncated, out = ycb_env.step(power_side_action(ycb_env, info))
+    assert terminated and not truncated  # the env ends the episode itself: no time limit
     assert out["failure_reason"] == "none", out
     assert out["lift_success"] and out["in_hand"] and out["executed_type"] == "power"
     assert reward == 1.0
