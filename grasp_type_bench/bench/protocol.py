@@ -88,13 +88,15 @@ class SpawnRegion:
         yaw_range: Range of the object's yaw about world z [rad], sampled uniformly.
     """
 
+    # the env's "test" region (grasp_type_bench.sim.constants.SPAWN_TEST), rounded to 0.1 mm so
+    # that float noise never changes a protocol hash
     center_xy: tuple[float, float] = (
-        (C.SPAWN_TEST[0][0] + C.SPAWN_TEST[0][1]) / 2.0,
-        (C.SPAWN_TEST[1][0] + C.SPAWN_TEST[1][1]) / 2.0,
+        round((C.SPAWN_TEST[0][0] + C.SPAWN_TEST[0][1]) / 2.0, 4),
+        round((C.SPAWN_TEST[1][0] + C.SPAWN_TEST[1][1]) / 2.0, 4),
     )
     size_xy: tuple[float, float] = (
-        C.SPAWN_TEST[0][1] - C.SPAWN_TEST[0][0],
-        C.SPAWN_TEST[1][1] - C.SPAWN_TEST[1][0],
+        round(C.SPAWN_TEST[0][1] - C.SPAWN_TEST[0][0], 4),
+        round(C.SPAWN_TEST[1][1] - C.SPAWN_TEST[1][0], 4),
     )
     yaw_range: tuple[float, float] = (-math.pi, math.pi)
 

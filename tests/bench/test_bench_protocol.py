@@ -66,7 +66,7 @@ def test_hash_is_stable_across_processes_and_pinned() -> None:
     assert get_protocol("smoke").hash() == SMOKE_HASH
 
 
-SMOKE_HASH = "8fa828352711ffcb8bba1a69bf1c4472b27c89ac057d545828d486cad5cda4ac"
+SMOKE_HASH = "5e2f4089b525de057558f170f56c145bfe87f1219e5b9338ea04c3952551c6e4"
 
 
 def test_json_round_trip() -> None:
