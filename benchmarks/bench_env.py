@@ -8,7 +8,8 @@ grasp computed from the true pose (as in the env tests), which reaches the close
 
 Reported per configuration (best of ``--repeats`` blocks of ``--trials`` trials):
 
-* trials/s on one core = 1 / mean(reset + step wall time);
+* trials/s on one core = 1 / mean(reset + step wall time), and trials per CPU-second of this
+  process (less sensitive to other jobs on a shared machine);
 * overhead = trial wall time / time spent inside ``mujoco.mj_step`` during that trial (the bare
   physics cost of the same steps; everything else is IK, control, contacts, rendering, Python);
 * outcomes of the trials (failure reasons), so a fast-but-failing grasp is visible.
@@ -29,6 +30,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse  # noqa: E402
 import collections  # noqa: E402
+import contextlib  # noqa: E402
 import cProfile  # noqa: E402
 import io  # noqa: E402
 import json  # noqa: E402
@@ -96,28 +98,34 @@ def power_side_action(env: Any, info: dict[str, Any], thumb_rotation: float = 0.
     return {"grasp_type": 1, "palm_pose": palm, "preshape": preshape}
 
 
-def run_block(env: Any, object_id: str, trials: int, seed: int) -> dict[str, Any]:
+def run_block(
+    env: Any, object_id: str, trials: int, seed: int, timed: bool = True
+) -> dict[str, Any]:
     """``trials`` reset + step pairs; wall and physics time, steps and outcomes."""
     rng = np.random.default_rng(seed)
-    wall = reset_s = 0.0
+    wall = reset_s = cpu = 0.0
     outcomes: collections.Counter[str] = collections.Counter()
-    with StepTimer() as timer:
+    timer = StepTimer()
+    with timer if timed else contextlib.nullcontext():
         for k in range(trials):
             xy = (float(rng.uniform(*PATCH[0])), float(rng.uniform(*PATCH[1])))
             options = {"object": object_id, "pose": upright_pose(env, object_id, xy)}
+            c0 = time.process_time()
             t0 = time.perf_counter()
             _obs, info = env.reset(seed=seed + k, options=options)
             t1 = time.perf_counter()
             _obs, _r, _term, _trunc, out = env.step(power_side_action(env, info))
             wall += time.perf_counter() - t0
+            cpu += time.process_time() - c0
             reset_s += t1 - t0
             outcomes[out["failure_reason"]] += 1
     return {
         "trial_ms": 1000 * wall / trials,
+        "trial_cpu_ms": 1000 * cpu / trials,
         "reset_ms": 1000 * reset_s / trials,
         "steps_per_trial": timer.steps / trials,
         "physics_ms": 1000 * timer.seconds / trials,
-        "overhead": wall / timer.seconds,
+        "overhead": wall / timer.seconds if timed else float("nan"),
         "outcomes": dict(outcomes),
     }
 
@@ -140,6 +148,7 @@ def bench(
         "object": object_id,
         **{k: v for k, v in best.items() if k != "outcomes"},
         "trials_per_s": 1000.0 / best["trial_ms"],
+        "trials_per_cpu_s": 1000.0 / min(b["trial_cpu_ms"] for b in blocks),
         "min_overhead": min(b["overhead"] for b in blocks),
         "outcomes": dict(outcomes),
     }
@@ -151,13 +160,14 @@ def profile(env_id: str, object_id: str, trials: int, trial: TrialConfig) -> str
         run_block(env, object_id, 1, seed=999)
         prof = cProfile.Profile()
         prof.enable()
-        run_block(env, object_id, trials, seed=0)
+        run_block(env, object_id, trials, seed=0, timed=False)  # no mj_step wrapper in the profile
         prof.disable()
     finally:
         env.close()
     out = io.StringIO()
-    stats = pstats.Stats(prof, stream=out).strip_dirs()
-    stats.sort_stats("cumulative").print_stats(10)
+    stats = pstats.Stats(prof, stream=out)
+    # project and MuJoCo functions only (the Gymnasium wrapper layers add nothing measurable)
+    stats.sort_stats("cumulative").print_stats(r"grasp_type_bench|mujoco", 10)
     stats.sort_stats("tottime").print_stats(10)
     return out.getvalue()
 
@@ -203,24 +213,28 @@ def main() -> None:
         f"trials, one process, one thread; closing controller {trial.close}\n"
     )
     print(
-        "| env | object | trials/s/core | trial [ms] | of which reset [ms] | steps/trial "
+        "| env | object | trials/s/core (wall) | trials per CPU-s | trial [ms] "
+        "| of which reset [ms] | steps/trial "
         "| mj_step time [ms] | overhead (wall / mj_step) | outcomes (all blocks) |"
     )
-    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
     for r in rows:
         outcomes = ", ".join(f"{k} {v}" for k, v in sorted(r["outcomes"].items()))
         print(
-            f"| {r['env']} | {r['object']} | {r['trials_per_s']:.2f} | {r['trial_ms']:.0f} | "
+            f"| {r['env']} | {r['object']} | {r['trials_per_s']:.2f} | "
+            f"{r['trials_per_cpu_s']:.2f} | {r['trial_ms']:.0f} | "
             f"{r['reset_ms']:.0f} | {r['steps_per_trial']:.0f} | {r['physics_ms']:.0f} | "
             f"{r['overhead']:.2f}x | {outcomes} |"
         )
     arm_ycb = [r for r in rows if r["env"] == "GraspType-v0" and not r["object"].startswith("b")]
     if arm_ycb:
         worst_rate = min(r["trials_per_s"] for r in arm_ycb)
+        worst_cpu = min(r["trials_per_cpu_s"] for r in arm_ycb)
         worst_over = max(r["overhead"] for r in rows)
         print(
             f"\nTargets: >= 5 trials/s/core with the arm on decomposed YCB: worst "
-            f"{worst_rate:.2f} ({'met' if worst_rate >= 5 else 'NOT met'}); overhead < 1.2x: "
+            f"{worst_rate:.2f} wall, {worst_cpu:.2f} per CPU-s "
+            f"({'met' if min(worst_rate, worst_cpu) >= 5 else 'NOT met'}); overhead < 1.2x: "
             f"worst {worst_over:.2f}x ({'met' if worst_over < 1.2 else 'NOT met'})"
         )
     prof_text = ""

@@ -36,9 +36,8 @@ from grasp_type_bench.grasp_types import GraspType  # noqa: E402
 from grasp_type_bench.sim import constants as C  # noqa: E402
 from grasp_type_bench.sim.executor import GraspExecutor  # noqa: E402
 from grasp_type_bench.sim.physics import DEFAULT_PHYSICS, PhysicsProtocol  # noqa: E402
-from grasp_type_bench.sim.primitives import PrimitiveObject  # noqa: E402
 from grasp_type_bench.sim.scene import build_model  # noqa: E402
-from grasp_type_bench.sim.scripted import side_grasp_pose  # noqa: E402
+from grasp_type_bench.sim.scripted import calibration_cylinder, side_grasp_pose  # noqa: E402
 
 HOLD_TIME = 2.0  # [s]
 CREEP_LIMIT = 1e-3  # [m]
@@ -79,11 +78,12 @@ def _hand_object_penetration(
 
 def run_trial(physics: PhysicsProtocol, mass: float, arm: bool = True) -> dict[str, Any]:
     """One grasp-lift-hold trial; returns the measurements of one table row."""
-    obj = PrimitiveObject(kind="cylinder", size=(0.035, 0.1), mass=mass)
+    obj = calibration_cylinder(mass)  # radius 35 mm, half-height 10 cm
     model = build_model(obj, arm=arm, physics=physics)
     data = mujoco.MjData(model)
     executor = GraspExecutor(model, arm=arm)
-    # the setup of tests/sim/test_dynamics.py: upright cylinder, robot parked, hand open, settle
+    # scripted.settled_primitive_scene's setup, with the protocol under test: upright cylinder at
+    # (0.6, 0), robot parked, hand open, 200 settling steps
     data.joint(C.OBJECT_JOINT).qpos = [0.6, 0.0, C.TABLE_TOP_Z + obj.half_height + 1e-3, 1, 0, 0, 0]
     executor.driver.park(data)
     executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
