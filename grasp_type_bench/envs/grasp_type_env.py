@@ -155,6 +155,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._episode: dict[str, Any] = {}
         self._needs_reset = True
         self._last_depth: np.ndarray | None = None
+        self._rgb: tuple[mujoco.MjModel, mujoco.Renderer] | None = None
 
     # ------------------------------------------------------------------ reset
     def _world_pose(self, asset: Any, options: dict[str, Any]) -> tuple[np.ndarray, dict[str, Any]]:
@@ -284,17 +285,25 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             return None
         if self.render_mode == "depth_array":
             return self._scene.camera.render(self._scene.data).depth
-        renderer = mujoco.Renderer(
-            self._scene.model, self.camera_config.height, self.camera_config.width
-        )
-        try:
-            renderer.update_scene(self._scene.data, camera=C.CAMERA)
-            return np.asarray(renderer.render())
-        finally:
-            renderer.close()
+        scene = self._scene
+        if self._rgb is None or self._rgb[0] is not scene.model:  # one GL context per scene
+            self._close_rgb()
+            renderer = mujoco.Renderer(
+                scene.model, self.camera_config.height, self.camera_config.width
+            )
+            self._rgb = (scene.model, renderer)
+        renderer = self._rgb[1]
+        renderer.update_scene(scene.data, camera=C.CAMERA)
+        return np.asarray(renderer.render())
+
+    def _close_rgb(self) -> None:
+        if self._rgb is not None:
+            self._rgb[1].close()
+            self._rgb = None
 
     def close(self) -> None:
         """Free GL contexts."""
+        self._close_rgb()
         self._scenes.close()
         self._scene = None
 
