@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from grasp_type_bench.configs import coerce_config
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.camera_config import CameraConfig
@@ -61,27 +62,9 @@ def spawn_region(value: str | Sequence[Sequence[float]] | None) -> SpawnRegion:
 
 def camera_config(value: CameraConfig | dict[str, Any] | None) -> CameraConfig:
     """A :class:`CameraConfig` from None, itself or a dict of its fields."""
-    if value is None:
-        return CameraConfig()
-    if isinstance(value, CameraConfig):
-        return value
-    if isinstance(value, dict):
-        try:
-            return CameraConfig(**value)
-        except TypeError as exc:
-            raise ConfigError(f"bad camera settings {value!r}: {exc}") from exc
-    raise ConfigError(f"camera must be a dict of CameraConfig fields, got {value!r}")
+    return coerce_config(CameraConfig, value, "camera")
 
 
 def trial_config(value: TrialConfig | dict[str, Any] | None) -> TrialConfig:
-    """A :class:`TrialConfig` from None, itself or a dict of its (top-level) fields."""
-    if value is None:
-        return TrialConfig()
-    if isinstance(value, TrialConfig):
-        return value
-    if isinstance(value, dict):
-        try:
-            return TrialConfig(**value)
-        except TypeError as exc:
-            raise ConfigError(f"bad trial settings {value!r}: {exc}") from exc
-    raise ConfigError(f"trial must be a dict of TrialConfig fields, got {value!r}")
+    """A :class:`TrialConfig` from None, itself or a dict of its fields (nested dicts allowed)."""
+    return coerce_config(TrialConfig, value, "trial")

@@ -17,6 +17,7 @@ from typing import Any
 
 import mujoco
 
+from grasp_type_bench.configs import coerce_config
 from grasp_type_bench.errors import ConfigError
 
 __all__ = ["DEFAULT_PHYSICS", "PhysicsProtocol", "physics_protocol"]
@@ -125,16 +126,8 @@ def physics_protocol(value: PhysicsProtocol | dict[str, Any] | str | None) -> Ph
     """Coerce an env/CLI argument (None, a protocol, its dict form or ``"v0"``) to a protocol."""
     if value is None or value == DEFAULT_PHYSICS.name:
         return DEFAULT_PHYSICS
-    if isinstance(value, PhysicsProtocol):
-        return value
-    if isinstance(value, dict):
-        try:
-            return PhysicsProtocol(**value)
-        except TypeError as exc:
-            fields = sorted(f.name for f in dataclasses.fields(PhysicsProtocol))
-            raise ConfigError(
-                f"bad physics protocol fields {value!r}: {exc}; valid: {fields}"
-            ) from exc
+    if isinstance(value, (PhysicsProtocol, dict)):
+        return coerce_config(PhysicsProtocol, value, "physics protocol")
     raise ConfigError(
         f"physics protocol {value!r} not understood; pass {DEFAULT_PHYSICS.name!r}, a dict of "
         "PhysicsProtocol fields or a PhysicsProtocol"

@@ -153,6 +153,17 @@ def test_bad_kwargs_are_clear() -> None:
         gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], spawn_region="nowhere")
     with pytest.raises(ConfigError, match="render_mode 'human' unsupported"):
         GraspTypeEnv(object_ids=FAST_OBJECTS[:1], render_mode="human")
+    with pytest.raises(
+        ConfigError, match=r"bad trial fields \['closee'\] in \{'closee': 1\}; valid: "
+    ):
+        gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], trial={"closee": 1})
+    with pytest.raises(ConfigError, match=r"bad physics protocol fields \['dt'\]"):
+        gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], physics={"dt": 0.001})
+    nested = gym.make(
+        "GraspType-v0", object_ids=FAST_OBJECTS[:1], trial={"close": {"timeout": 1.0}}
+    )
+    assert nested.unwrapped.trial_config.close.timeout == 1.0
+    nested.close()
     with pytest.raises(ConfigError, match="leaves the table top"):
         gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], spawn_region=[[0.0, 2.0], [0.0, 0.1]])
 
