@@ -11,9 +11,10 @@ Output directory layout (append-only; every file is written to a temporary name 
 
 - ``shard-NNNNNN.npz``: :class:`~grasp_type_bench.learning.dataset.GraspDataset` shards of the
   trials that executed a grasp (``load_dataset(DIR)`` reads them all).
-- ``unplanned/shard-NNNNNN.npz``: trials whose depth image could not be segmented (failure
-  reason ``segmentation_failed``): no grasp, no grid, so they are kept out of the training data
-  but count as failed attempts.
+- ``unplanned/shard-NNNNNN.npz``: trials that executed no grasp: the depth image could not be
+  segmented (``segmentation_failed``) or ``env.reset`` raised because the object did not
+  settle (``reset_failed``). No grasp, no grid, so they are kept out of the training data but
+  count as failed attempts.
 - ``collection.json``: the manifest (schema, data protocol and its hash, sampler settings, seed,
   object ids). A resumed run must match it.
 
@@ -24,7 +25,6 @@ number of workers, and a resumed run skips every stored index.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -34,13 +34,18 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.learning import collection_worker as worker
-from grasp_type_bench.learning.dataset import GraspDataset
-from grasp_type_bench.learning.errors import DatasetError
+from grasp_type_bench.learning.collection_store import (
+    MANIFEST_NAME,
+    MANIFEST_SCHEMA,
+    MANIFEST_SCHEMA_VERSION,
+    UNPLANNED_SCHEMA,
+    check_manifest,
+    stored_trials,
+    write_rows,
+)
 
 __all__ = [
     "COLLECTION_HEURISTIC",
@@ -50,15 +55,11 @@ __all__ = [
     "CollectionSummary",
     "TypeProgress",
     "collect",
+    "collection_types",
     "stored_trials",
+    "summary_lines",
 ]
 
-MANIFEST_NAME = "collection.json"
-MANIFEST_SCHEMA = "grasp_type_bench.collection"
-MANIFEST_SCHEMA_VERSION = 1
-UNPLANNED_SCHEMA = "grasp_type_bench.unplanned_trials"
-UNPLANNED_SCHEMA_VERSION = 1
-_UNPLANNED_DIR = "unplanned"
 
 #: Heuristic sampler settings ``grasp-type-bench collect`` uses unless given others: the
 #: thumb rotated to 0.6 rad instead of its upper bound (measured, see docs/learning.md).
@@ -81,17 +82,20 @@ class CollectionConfig:
             collection always samples with noise).
         env_kwargs: Further ``GraspType-v0`` keyword arguments (``spawn_region`` defaults to
             ``"train"``; ``arm=False`` selects ``GraspTypeFloating-v0``).
+        trial_indices: Per grasp type label, the exact trial indices to run (re-running chosen
+            trials of a collection, e.g. known successes) instead of ``0 .. trials-1``.
     """
 
     object_ids: tuple[str, ...]
     grasp_types: tuple[GraspType, ...] = (GraspType.PRECISION, GraspType.POWER)
-    trials: int = 2000
+    trials: int = 5000
     successes: int | None = None
     seed: int = 0
     workers: int = 1
     shard_size: int = 100
     heuristic: Mapping[str, Any] = field(default_factory=dict)
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    trial_indices: Mapping[str, Sequence[int]] | None = None
 
     def __post_init__(self) -> None:
         ids = tuple(str(o) for o in self.object_ids)
@@ -112,8 +116,23 @@ class CollectionConfig:
                 raise ConfigError(f"CollectionConfig.env_kwargs must not set {bad!r}")
         object.__setattr__(self, "object_ids", ids)
         object.__setattr__(self, "grasp_types", types)
+        from grasp_type_bench.planners.heuristic_config import HeuristicConfig
+
+        # Invalid sampler options fail here, not later in a worker process.
+        HeuristicConfig.from_kwargs(**dict(self.heuristic))
         object.__setattr__(self, "heuristic", dict(self.heuristic))
         object.__setattr__(self, "env_kwargs", env_kwargs)
+        if self.trial_indices is not None:
+            chosen = {}
+            for label, indices in self.trial_indices.items():
+                idx = sorted({int(i) for i in indices})
+                if not idx or idx[0] < 0:
+                    raise ConfigError(
+                        f"CollectionConfig.trial_indices[{label!r}] must be non-empty indices "
+                        f">= 0, got {indices!r}"
+                    )
+                chosen[parse_grasp_type(label).label] = tuple(idx)
+            object.__setattr__(self, "trial_indices", chosen)
 
     def worker_env_kwargs(self) -> dict[str, Any]:
         """Keyword arguments each worker's env is made with."""
@@ -128,8 +147,8 @@ class CollectionConfig:
             "protocol": worker.data_protocol(self.env_kwargs),
             "seed": self.seed,
             "object_ids": list(self.object_ids),
-            "heuristic": worker._jsonable(self.heuristic),
-            "env_kwargs": worker._jsonable(self.env_kwargs),
+            "heuristic": worker.jsonable(self.heuristic),
+            "env_kwargs": worker.jsonable(self.env_kwargs),
             "seed_rule": "trial_seed(seed, type, i) = SeedSequence(seed, spawn_key=(type, i))"
             ".generate_state(1, uint64)[0]",
         }
@@ -180,107 +199,6 @@ class CollectionSummary:
     failure_reasons: dict[str, int]
 
 
-# ---------------------------------------------------------------------------------- storage
-def _atomic_savez(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]
-    os.replace(tmp, path)
-
-
-def _next_shard(directory: Path) -> int:
-    names = [p.name for p in directory.glob("shard-*.npz") if not p.name.endswith(".tmp.npz")]
-    return 1 + max((int(n[6:12]) for n in names), default=-1)
-
-
-def _check_manifest(out_dir: Path, manifest: dict[str, Any]) -> None:
-    path = out_dir / MANIFEST_NAME
-    if not path.is_file():
-        if any(out_dir.glob("shard-*.npz")):
-            raise DatasetError(f"{out_dir} holds shards but no {MANIFEST_NAME}; not resumable")
-        out_dir.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-        os.replace(tmp, path)
-        return
-    stored = json.loads(path.read_text())
-    diffs = [k for k in manifest if stored.get(k) != manifest[k]]
-    if diffs:
-        raise DatasetError(
-            f"{out_dir} was collected with other settings ({', '.join(diffs)} differ); "
-            f"resume with the same settings or collect into another directory"
-        )
-
-
-def stored_trials(out_dir: str | Path) -> list[dict[str, Any]]:
-    """Light records (type, index, success, failure reason) of every trial stored in ``out_dir``."""
-    out_dir = Path(out_dir)
-    rows: list[dict[str, Any]] = []
-    for directory in (out_dir, out_dir / _UNPLANNED_DIR):
-        for path in sorted(directory.glob("shard-*.npz")):
-            if path.name.endswith(".tmp.npz"):
-                continue
-            with np.load(path, allow_pickle=False) as data:
-                success = data.get("label", None)
-                types = data["planned_type"]
-                index = data["extra/trial_index"]
-                reasons = data["extra/failure_reason"]
-                for j in range(len(types)):
-                    rows.append(
-                        {
-                            "grasp_type": int(types[j]),
-                            "index": int(index[j]),
-                            "success": bool(success[j]) if success is not None else False,
-                            "failure_reason": str(reasons[j]),
-                        }
-                    )
-    return rows
-
-
-def _write_rows(out_dir: Path, rows: list[dict[str, Any]], protocol_hash: str) -> None:
-    rows = sorted(rows, key=lambda r: (r["grasp_type"], r["index"]))
-    planned = [r for r in rows if r["planned"]]
-    unplanned = [r for r in rows if not r["planned"]]
-    common = ("object_id", "object_pose", "resting_index", "spawn_xy", "spawn_yaw")
-
-    def extras(rs: list[dict[str, Any]]) -> dict[str, np.ndarray]:
-        out = {
-            "trial_index": np.array([r["index"] for r in rs], dtype=np.int64),
-            "seed": np.array([r["seed"] for r in rs], dtype=np.uint64),
-            "failure_reason": np.array([r["failure_reason"] for r in rs], dtype="<U32"),
-        }
-        for name in common:
-            out[name] = np.array([r[name] for r in rs])
-        out["object_id"] = out["object_id"].astype("<U128")
-        return out
-
-    if planned:
-        ex = extras(planned)
-        ex["lift_success"] = np.array([r["lift_success"] for r in planned], dtype=np.bool_)
-        ex["type_match"] = np.array([r["type_match"] for r in planned], dtype=np.bool_)
-        ex["face"] = np.array([r["face"] for r in planned], dtype="<U8")
-        dataset = GraspDataset(
-            theta=np.stack([r["theta"] for r in planned]),
-            planned_type=np.array([r["grasp_type"] for r in planned], dtype=np.int64),
-            executed_type=np.array([r["executed_type"] for r in planned], dtype=np.int64),
-            label=np.array([r["success"] for r in planned], dtype=np.bool_),
-            grids=np.stack([r["grid"] for r in planned]),
-            protocol_hash=protocol_hash,
-            extras=ex,
-        )
-        dataset.save(out_dir / f"shard-{_next_shard(out_dir):06d}.npz")
-    if unplanned:
-        directory = out_dir / _UNPLANNED_DIR
-        arrays = {
-            "schema": np.array(UNPLANNED_SCHEMA),
-            "schema_version": np.array(UNPLANNED_SCHEMA_VERSION),
-            "protocol_hash": np.array(protocol_hash),
-            "planned_type": np.array([r["grasp_type"] for r in unplanned], dtype=np.int64),
-            **{f"extra/{k}": v for k, v in extras(unplanned).items()},
-        }
-        _atomic_savez(directory / f"shard-{_next_shard(directory):06d}.npz", arrays)
-
-
 # ---------------------------------------------------------------------------------- running
 @contextmanager
 def _single_threaded_children() -> Iterator[None]:
@@ -298,55 +216,67 @@ def _single_threaded_children() -> Iterator[None]:
 
 
 class _Stream:
-    """One grasp type's trial stream: what is stored, done, pending and when to stop."""
+    """One grasp type's trial stream: what is stored, done, pending and when to stop.
+
+    The stream runs the trial indices ``order`` (``0 .. trials-1``, or the configured
+    ``trial_indices``) in that order; ``pos`` is the completed prefix of ``order``.
+    """
 
     def __init__(self, gtype: GraspType, config: CollectionConfig, stored: list[dict[str, Any]]):
         self.gtype = gtype
         self.seed = config.seed
-        self.trials = config.trials
+        explicit = (config.trial_indices or {}).get(gtype.label)
+        self.order: Sequence[int] = range(config.trials) if explicit is None else explicit
         self.target = config.successes
-        mine = sorted(
-            (r for r in stored if r["grasp_type"] == int(gtype)), key=lambda r: r["index"]
-        )
+        mine = [r for r in stored if r["grasp_type"] == int(gtype)]
         self.done: dict[int, bool] = {r["index"]: r["success"] for r in mine}  # index -> success
-        self.next_index = 0
-        self.frontier = 0  # every index below it is done
-        self.stop_at: int | None = None  # last index to keep (K-th success), once known
-        self._prefix_successes = 0  # successes among the indices below the frontier
+        self.next_pos = 0  # next position of ``order`` to submit
+        self.pos = 0  # every trial of order[:pos] is done
+        self.stop_pos: int | None = None  # position of the K-th success, once known
+        self._prefix_successes = 0  # successes in order[:pos]
         self._advance()
 
     def _advance(self) -> None:
-        while self.frontier in self.done and self.stop_at is None:
-            self._prefix_successes += self.done[self.frontier]
+        while self.pos < len(self.order) and self.stop_pos is None:
+            index = self.order[self.pos]
+            if index not in self.done:
+                return
+            self._prefix_successes += self.done[index]
             if self.target is not None and self._prefix_successes >= self.target:
-                self.stop_at = self.frontier
-            self.frontier += 1
+                self.stop_pos = self.pos
+            self.pos += 1
 
     def record(self, index: int, success: bool) -> None:
         self.done[index] = success
         self._advance()
 
     def finished(self) -> bool:
-        return self.stop_at is not None or self.frontier >= self.trials
+        return self.stop_pos is not None or self.pos >= len(self.order)
 
     def take(self) -> worker.TrialSpec | None:
         """The next trial to run, or None when nothing is left to submit."""
-        while self.next_index < self.trials and self.stop_at is None:
-            i = self.next_index
-            self.next_index += 1
+        while self.next_pos < len(self.order) and self.stop_pos is None:
+            i = int(self.order[self.next_pos])
+            self.next_pos += 1
             if i not in self.done:
                 return worker.TrialSpec(
                     int(self.gtype), i, worker.trial_seed(self.seed, self.gtype, i)
                 )
         return None
 
-    def keep_below(self) -> int:
-        """Rows with a smaller index may be written (completed prefix, cut at the K-th success)."""
-        return self.frontier if self.stop_at is None else self.stop_at + 1
+    def writable(self, index: int) -> bool:
+        """Whether a finished trial may be written: in the completed prefix, not past the K-th
+        success (positions are index order, so this compares indices)."""
+        last = self.stop_pos if self.stop_pos is not None else self.pos - 1
+        return last >= 0 and index <= self.order[last]
+
+    def discarded(self, index: int) -> bool:
+        """Whether a finished trial lies past the K-th success (a serial run never ran it)."""
+        return self.stop_pos is not None and index > self.order[self.stop_pos]
 
     def progress(self) -> TypeProgress:
-        kept = [i for i in self.done if self.stop_at is None or i <= self.stop_at]
-        attempts_to = self.stop_at + 1 if self.stop_at is not None else None
+        kept = [i for i in self.done if not self.discarded(i)]
+        attempts_to = self.stop_pos + 1 if self.stop_pos is not None else None
         return TypeProgress(len(kept), sum(self.done[i] for i in kept), attempts_to)
 
 
@@ -369,7 +299,7 @@ def collect(
     """
     out_dir = Path(out_dir)
     manifest = config.manifest()
-    _check_manifest(out_dir, manifest)
+    check_manifest(out_dir, manifest)
     phash = manifest["protocol_hash"]
     streams = {t: _Stream(t, config, stored_trials(out_dir)) for t in config.grasp_types}
     pending: list[dict[str, Any]] = []
@@ -390,24 +320,23 @@ def collect(
             record["index"], bool(record.get("success"))
         )
         pending.append(record)
-        keep = {int(t): s.keep_below() for t, s in streams.items()}
-        if sum(r["index"] < keep[r["grasp_type"]] for r in pending) >= config.shard_size:
+        if sum(_stream(r).writable(r["index"]) for r in pending) >= config.shard_size:
             flush()
         if progress is not None:
             progress({t.label: s.progress() for t, s in streams.items()}, new)
 
+    def _stream(record: dict[str, Any]) -> _Stream:
+        return streams[GraspType(record["grasp_type"])]
+
     def flush() -> None:
-        keep = {int(t): s.keep_below() for t, s in streams.items()}
-        out = [r for r in pending if r["index"] < keep[r["grasp_type"]]]
+        out = [r for r in pending if _stream(r).writable(r["index"])]
         if out:
-            _write_rows(out_dir, out, phash)
+            write_rows(out_dir, out, phash)
         # Rows past a type's K-th success are dropped: a serial run never ran them.
-        stop = {int(t): s.stop_at for t, s in streams.items()}
         pending[:] = [
             r
             for r in pending
-            if r["index"] >= keep[r["grasp_type"]]
-            and (stop[r["grasp_type"]] is None or r["index"] <= stop[r["grasp_type"]])
+            if not _stream(r).writable(r["index"]) and not _stream(r).discarded(r["index"])
         ]
 
     gen = specs()

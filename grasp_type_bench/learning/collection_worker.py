@@ -24,12 +24,15 @@ from grasp_type_bench.grasp_types import GraspType
 
 __all__ = [
     "ENV_ID",
+    "RESET_FAILED",
     "SEGMENTATION_FAILED",
     "WORKER_THREAD_VARS",
     "TrialSpec",
+    "close_worker",
     "data_protocol",
     "data_protocol_hash",
     "init_worker",
+    "jsonable",
     "run_trial",
     "trial_seed",
 ]
@@ -38,6 +41,8 @@ __all__ = [
 ENV_ID = "GraspType-v0"
 #: ``failure_reason`` of a trial whose depth image could not be segmented (no grasp planned).
 SEGMENTATION_FAILED = "segmentation_failed"
+#: ``failure_reason`` of a trial whose ``env.reset`` failed (the object did not settle).
+RESET_FAILED = "reset_failed"
 #: Thread-count variables every worker process gets set to 1 (one process per core).
 WORKER_THREAD_VARS: tuple[str, ...] = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS")
 
@@ -68,13 +73,14 @@ def trial_seed(seed: int, grasp_type: GraspType | int, index: int) -> int:
     return int(seq.generate_state(1, np.uint64)[0])
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """``value`` with dataclasses, mappings, tuples and numpy values made JSON-serialisable."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        return {f.name: jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (tuple, list)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
@@ -105,8 +111,8 @@ def data_protocol(env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]
         "env_id": ENV_ID if arm else "GraspTypeFloating-v0",
         "physics": physics.to_dict(),
         "physics_hash": physics.hash(),
-        "camera": _jsonable(camera_config(kw.get("camera"))),
-        "trial": _jsonable(trial_config(kw.get("trial"))),
+        "camera": jsonable(camera_config(kw.get("camera"))),
+        "trial": jsonable(trial_config(kw.get("trial"))),
         "spawn_region": spawn_region(kw.get("spawn_region", "test")).to_list(),
         "arm": arm,
     }
@@ -132,7 +138,9 @@ def init_worker(env_kwargs: Mapping[str, Any], heuristic_options: Mapping[str, A
     close_worker()
     kw = dict(env_kwargs)
     env_id = ENV_ID if kw.pop("arm", True) else "GraspTypeFloating-v0"
-    _STATE["env"] = gym.make(env_id, **kw)
+    # No passive env checker: after a reset that raised (an object that does not settle) its
+    # data-reuse check fails on the next reset; the env's contract is tested with the env.
+    _STATE["env"] = gym.make(env_id, disable_env_checker=True, **kw)
     _STATE["heuristic"] = HeuristicPlanner(**dict(heuristic_options))
 
 
@@ -144,34 +152,59 @@ def close_worker() -> None:
         env.close()
 
 
+def _object_in(message: str) -> str:
+    """The object id quoted first in an env error message ("object 'x' did not ..."), or ""."""
+    parts = message.split("'")
+    return parts[1] if message.startswith("object '") and len(parts) > 2 else ""
+
+
 def run_trial(spec: TrialSpec) -> dict[str, Any]:
     """Run one trial in this process's env (:func:`init_worker` first).
 
     Returns:
         A record: ``grasp_type``, ``index``, ``seed``, ``object_id``, ``object_pose`` (4, 4),
         ``resting_index``, ``spawn_xy`` (2,), ``spawn_yaw``, ``failure_reason`` and, unless
-        segmentation failed (``planned`` False): ``theta`` (14,), ``grid`` (20, 20, 20) bool,
-        ``executed_type`` code (-1 for none), ``lift_success``, ``type_match``, ``success``,
-        ``face``.
+        the reset failed (``reset_failed``: the pose entries are NaN) or segmentation failed
+        (``segmentation_failed``; both with ``planned`` False): ``theta`` (14,), ``grid``
+        (20, 20, 20) bool, ``executed_type`` code (-1 for none), ``lift_success``,
+        ``type_match``, ``success``, ``face``.
     """
-    from grasp_type_bench.errors import SegmentationError
+    from grasp_type_bench.errors import ConfigError, GraspTypeBenchError, SegmentationError
     from grasp_type_bench.perception import theta_from_world
 
     env, heuristic = _STATE["env"], _STATE["heuristic"]
     gtype = GraspType(spec.grasp_type)
-    obs, info = env.reset(seed=spec.seed)
-    heuristic.reset(seed=spec.seed)
-    spawn = info.get("spawn", {})
     record: dict[str, Any] = {
         "grasp_type": int(gtype),
         "index": int(spec.index),
         "seed": int(spec.seed),
-        "object_id": str(info["object_id"]),
-        "object_pose": np.asarray(info["object_pose"], dtype=np.float64),
-        "resting_index": int(spawn.get("resting_index", -1)),
-        "spawn_xy": np.asarray(spawn.get("xy", (np.nan, np.nan)), dtype=np.float64),
-        "spawn_yaw": float(spawn.get("yaw", np.nan)),
     }
+    try:
+        obs, info = env.reset(seed=spec.seed)
+    except ConfigError:
+        raise
+    except GraspTypeBenchError as exc:  # e.g. the object did not settle: no trial to run
+        record.update(
+            planned=False,
+            failure_reason=RESET_FAILED,
+            object_id=_object_in(str(exc)),
+            object_pose=np.full((4, 4), np.nan),
+            resting_index=-1,
+            spawn_xy=np.full(2, np.nan),
+            spawn_yaw=float("nan"),
+        )
+        return record
+    heuristic.reset(seed=spec.seed)
+    spawn = info.get("spawn", {})
+    record.update(
+        {
+            "object_id": str(info["object_id"]),
+            "object_pose": np.asarray(info["object_pose"], dtype=np.float64),
+            "resting_index": int(spawn.get("resting_index", -1)),
+            "spawn_xy": np.asarray(spawn.get("xy", (np.nan, np.nan)), dtype=np.float64),
+            "spawn_yaw": float(spawn.get("yaw", np.nan)),
+        }
+    )
     try:
         features = heuristic.features(obs)
     except SegmentationError:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -27,6 +28,7 @@ from grasp_type_bench.learning.collection import (  # noqa: E402
     stored_trials,
 )
 from grasp_type_bench.learning.collection_worker import (  # noqa: E402
+    RESET_FAILED,
     SEGMENTATION_FAILED,
     data_protocol,
     data_protocol_hash,
@@ -144,7 +146,7 @@ def test_sigkill_mid_run_then_resume_loses_and_duplicates_nothing(
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
-        while len(list(out.glob("shard-*.npz"))) < 2:
+        while len([p for p in out.glob("shard-*.npz") if not p.name.endswith(".tmp.npz")]) < 2:
             assert proc.poll() is None, "the collector finished before it could be killed"
             assert time.monotonic() < deadline, "the collector wrote no shards in 60 s"
             time.sleep(0.01)
@@ -170,24 +172,24 @@ def test_resume_with_other_settings_is_refused(serial_run: Path) -> None:
 def test_successes_target_stops_each_type_identically_serial_and_parallel(
     tmp_path: Path,
 ) -> None:
-    config = {"trials": 8, "successes": 1, "grasp_types": (GraspType.POWER,), "seed": 3}
+    # With seed 3 the first power success on these objects is trial 7, well inside the budget:
+    # the parallel run has later trials in flight when it is found, and must drop them.
+    config = {"trials": 12, "successes": 1, "grasp_types": (GraspType.POWER,), "seed": 3}
     a = collect(_config(workers=1, **config), tmp_path / "a")
     b = collect(_config(workers=2, **config), tmp_path / "b")
     _assert_same(load_dataset(tmp_path / "a"), load_dataset(tmp_path / "b"))
     pa, pb = a.per_type["power"], b.per_type["power"]
     assert pa == pb
+    assert pa.attempts_to_target is not None and pa.attempts_to_target < 12
+    assert a.new_trials == pa.attempts_to_target and b.new_trials > pa.attempts_to_target
     labels = _sorted(load_dataset(tmp_path / "a")).label
-    if pa.attempts_to_target is not None:  # the K-th success is the last stored row
-        assert pa.successes == 1 and labels[-1] and pa.attempts == pa.attempts_to_target
-    else:
-        assert pa.attempts == 8 and not labels.any()
+    assert labels.sum() == 1 and labels[-1] and len(labels) == pa.attempts_to_target
+    assert collect(_config(workers=1, **config), tmp_path / "b").new_trials == 0
 
 
 def test_segmentation_failures_are_stored_as_failed_trials(tmp_path: Path) -> None:
     heuristic = {**HEURISTIC, "perception": {"min_object_points": 10**9}}
-    summary = collect(
-        _config(trials=2, grasp_types=("precision",), heuristic=heuristic), tmp_path
-    )
+    summary = collect(_config(trials=2, grasp_types=("precision",), heuristic=heuristic), tmp_path)
     assert summary.failure_reasons == {SEGMENTATION_FAILED: 2}
     assert summary.per_type["precision"].attempts == 2
     shards = sorted((tmp_path / "unplanned").glob("shard-*.npz"))
@@ -196,9 +198,12 @@ def test_segmentation_failures_are_stored_as_failed_trials(tmp_path: Path) -> No
         assert str(data["schema"]) == UNPLANNED_SCHEMA
         assert data["extra/failure_reason"].tolist() == [SEGMENTATION_FAILED] * 2
         assert data["extra/object_pose"].shape == (2, 4, 4)
-    assert collect(
-        _config(trials=2, grasp_types=("precision",), heuristic=heuristic), tmp_path
-    ).new_trials == 0
+    assert (
+        collect(
+            _config(trials=2, grasp_types=("precision",), heuristic=heuristic), tmp_path
+        ).new_trials
+        == 0
+    )
 
 
 def test_trial_seeds_follow_seed_sequence_spawn() -> None:
@@ -219,7 +224,57 @@ def test_data_protocol_hash_covers_what_changes_the_data() -> None:
 
 
 def test_config_errors_name_the_value() -> None:
-    with pytest.raises(ConfigError, match=r"CollectionConfig.trials must be a positive integer, got 0"):
+    with pytest.raises(
+        ConfigError, match=r"CollectionConfig.trials must be a positive integer, got 0"
+    ):
         _config(trials=0)
     with pytest.raises(ConfigError, match=r"must not set 'object_set'"):
         _config(env_kwargs={"object_set": "ycb-train"})
+
+
+def test_collect_cli_prints_progress_and_summary_and_matches_the_library(
+    serial_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from grasp_type_bench.cli import main
+
+    argv = ["collect", "--objects", ",".join(OBJECTS), "--type", "power", "--trials", "1"]
+    argv += ["--seed", "7", "--heuristic", json.dumps(HEURISTIC), "--out", str(tmp_path)]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert "trial/s" in captured.err and re.search(r"power [01]/1 \(\d+\.\d %\)", captured.err)
+    assert "ran 1 new trials" in captured.out and "power: 1 attempts" in captured.out
+    assert f"protocol hash {data_protocol_hash({'spawn_region': 'train'})}" in captured.out
+    ref = load_dataset(serial_run)
+    ref = ref.subset(np.flatnonzero((ref.planned_type == 1) & (ref.extras["trial_index"] == 0)))
+    _assert_same(ref, load_dataset(tmp_path))
+
+
+def test_collect_cli_rejects_bad_heuristic_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from grasp_type_bench.cli import main
+
+    assert main(["collect", "--heuristic", "[1]", "--out", str(tmp_path)]) == 1
+    assert "--heuristic must be a JSON object, got '[1]'" in capsys.readouterr().err
+
+
+def test_a_reset_that_fails_is_stored_as_a_failed_trial(tmp_path: Path) -> None:
+    # Contacts so soft that the object sinks through the table: env.reset raises.
+    physics = {"object_solref": [0.5, 1.0], "object_solimp": [0.1, 0.2, 0.05, 0.5, 2.0]}
+    config = _config(
+        object_ids=("builtin/box_cube",),
+        trials=2,  # the second reset must work after the first one raised
+        grasp_types=("power",),
+        env_kwargs={"physics": physics},
+    )
+    summary = collect(config, tmp_path)
+    assert summary.failure_reasons == {RESET_FAILED: 2}
+    with np.load(next((tmp_path / "unplanned").glob("shard-*.npz")), allow_pickle=False) as data:
+        assert data["extra/object_id"].tolist() == ["builtin/box_cube"] * 2
+        assert np.isnan(data["extra/object_pose"]).all()
+        assert str(data["protocol_hash"]) == data_protocol_hash(config.env_kwargs)
+
+
+def test_invalid_sampler_options_fail_before_any_worker_starts() -> None:
+    with pytest.raises(ConfigError, match=r"unknown heuristic planner option\(s\) \['thumb'\]"):
+        _config(heuristic={"thumb": 0.6}, workers=2)

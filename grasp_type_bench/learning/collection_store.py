@@ -1,0 +1,137 @@
+"""On-disk layout of a collection directory: dataset shards, unplanned trials, the manifest.
+
+Every file is written to a temporary name and then ``os.replace``-d, so a run killed at any
+moment leaves only whole files (see :mod:`grasp_type_bench.learning.collection`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from grasp_type_bench.learning.dataset import GraspDataset
+from grasp_type_bench.learning.errors import DatasetError
+
+__all__ = [
+    "MANIFEST_NAME",
+    "MANIFEST_SCHEMA",
+    "MANIFEST_SCHEMA_VERSION",
+    "UNPLANNED_DIR",
+    "UNPLANNED_SCHEMA",
+    "UNPLANNED_SCHEMA_VERSION",
+    "check_manifest",
+    "stored_trials",
+    "write_rows",
+]
+
+MANIFEST_NAME = "collection.json"
+MANIFEST_SCHEMA = "grasp_type_bench.collection"
+MANIFEST_SCHEMA_VERSION = 1
+UNPLANNED_SCHEMA = "grasp_type_bench.unplanned_trials"
+UNPLANNED_SCHEMA_VERSION = 1
+UNPLANNED_DIR = "unplanned"
+
+
+def _atomic_savez(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]
+    os.replace(tmp, path)
+
+
+def _next_shard(directory: Path) -> int:
+    names = [p.name for p in directory.glob("shard-*.npz") if not p.name.endswith(".tmp.npz")]
+    return 1 + max((int(n[6:12]) for n in names), default=-1)
+
+
+def check_manifest(out_dir: Path, manifest: dict[str, Any]) -> None:
+    path = out_dir / MANIFEST_NAME
+    if not path.is_file():
+        if any(out_dir.glob("shard-*.npz")):
+            raise DatasetError(f"{out_dir} holds shards but no {MANIFEST_NAME}; not resumable")
+        out_dir.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+        os.replace(tmp, path)
+        return
+    stored = json.loads(path.read_text())
+    diffs = [k for k in manifest if stored.get(k) != manifest[k]]
+    if diffs:
+        raise DatasetError(
+            f"{out_dir} was collected with other settings ({', '.join(diffs)} differ); "
+            f"resume with the same settings or collect into another directory"
+        )
+
+
+def stored_trials(out_dir: str | Path) -> list[dict[str, Any]]:
+    """Light records (type, index, success, failure reason) of every trial stored in ``out_dir``."""
+    out_dir = Path(out_dir)
+    rows: list[dict[str, Any]] = []
+    for directory in (out_dir, out_dir / UNPLANNED_DIR):
+        for path in sorted(directory.glob("shard-*.npz")):
+            if path.name.endswith(".tmp.npz"):
+                continue
+            with np.load(path, allow_pickle=False) as data:
+                success = data.get("label", None)
+                types = data["planned_type"]
+                index = data["extra/trial_index"]
+                reasons = data["extra/failure_reason"]
+                for j in range(len(types)):
+                    rows.append(
+                        {
+                            "grasp_type": int(types[j]),
+                            "index": int(index[j]),
+                            "success": bool(success[j]) if success is not None else False,
+                            "failure_reason": str(reasons[j]),
+                        }
+                    )
+    return rows
+
+
+def write_rows(out_dir: Path, rows: list[dict[str, Any]], protocol_hash: str) -> None:
+    rows = sorted(rows, key=lambda r: (r["grasp_type"], r["index"]))
+    planned = [r for r in rows if r["planned"]]
+    unplanned = [r for r in rows if not r["planned"]]
+    common = ("object_id", "object_pose", "resting_index", "spawn_xy", "spawn_yaw")
+
+    def extras(rs: list[dict[str, Any]]) -> dict[str, np.ndarray]:
+        out = {
+            "trial_index": np.array([r["index"] for r in rs], dtype=np.int64),
+            "seed": np.array([r["seed"] for r in rs], dtype=np.uint64),
+            "failure_reason": np.array([r["failure_reason"] for r in rs], dtype="<U32"),
+        }
+        for name in common:
+            out[name] = np.array([r[name] for r in rs])
+        out["object_id"] = out["object_id"].astype("<U128")
+        return out
+
+    if planned:
+        ex = extras(planned)
+        ex["lift_success"] = np.array([r["lift_success"] for r in planned], dtype=np.bool_)
+        ex["type_match"] = np.array([r["type_match"] for r in planned], dtype=np.bool_)
+        ex["face"] = np.array([r["face"] for r in planned], dtype="<U8")
+        dataset = GraspDataset(
+            theta=np.stack([r["theta"] for r in planned]),
+            planned_type=np.array([r["grasp_type"] for r in planned], dtype=np.int64),
+            executed_type=np.array([r["executed_type"] for r in planned], dtype=np.int64),
+            label=np.array([r["success"] for r in planned], dtype=np.bool_),
+            grids=np.stack([r["grid"] for r in planned]),
+            protocol_hash=protocol_hash,
+            extras=ex,
+        )
+        dataset.save(out_dir / f"shard-{_next_shard(out_dir):06d}.npz")
+    if unplanned:
+        directory = out_dir / UNPLANNED_DIR
+        arrays = {
+            "schema": np.array(UNPLANNED_SCHEMA),
+            "schema_version": np.array(UNPLANNED_SCHEMA_VERSION),
+            "protocol_hash": np.array(protocol_hash),
+            "planned_type": np.array([r["grasp_type"] for r in unplanned], dtype=np.int64),
+            **{f"extra/{k}": v for k, v in extras(unplanned).items()},
+        }
+        _atomic_savez(directory / f"shard-{_next_shard(directory):06d}.npz", arrays)
