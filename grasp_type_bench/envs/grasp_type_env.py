@@ -26,6 +26,12 @@ __all__ = ["GraspTypeEnv"]
 
 #: Simulated time the object is left to settle on the table after being placed [s].
 SETTLE_TIME = 0.4
+#: Objects still moving (rolling cans, markers) get up to this long in total [s]...
+MAX_SETTLE_TIME = 1.5
+#: ...below this speed they count as at rest [m/s]...
+SETTLED_SPEED = 0.05
+#: ...and a seeded placement that never comes to rest is re-drawn (from the same rng) this often.
+PLACEMENT_ATTEMPTS = 5
 
 
 class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
@@ -196,27 +202,31 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             "yaw": yaw,
         }
 
-    def _settle(self, scene: CompiledScene, object_pose: np.ndarray) -> None:
+    def _settle(self, scene: CompiledScene, object_pose: np.ndarray) -> str | None:
+        """Place the object and let it come to rest; None when it did, else what went wrong."""
         model, data = scene.model, scene.data
         mujoco.mj_resetData(model, data)  # restores all of mjData (warm start, ctrl, act, mocap)
         data.joint(C.OBJECT_JOINT).qpos = matrix_to_pose(object_pose)
         scene.executor.driver.park(data)
         scene.executor.set_hand(data, scene.executor.hand_targets(np.zeros(8)), teleport=True)
-        steps = round(SETTLE_TIME / model.opt.timestep)
-        mujoco.mj_step(model, data, nstep=steps)
-        mujoco.mj_forward(model, data)
-        speed = float(np.linalg.norm(data.joint(C.OBJECT_JOINT).qvel[:3]))
-        height = float(data.body(C.OBJECT_BODY).xpos[2]) - C.TABLE_TOP_Z
-        if (
-            data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
-            or speed > 0.05
-            or height < -0.02
-        ):
-            raise GraspTypeBenchError(
-                f"object {scene.asset.object_id!r} did not settle on the table under physics "
-                f"protocol {self.physics.name!r} (speed {speed:.3f} m/s, height {height:.3f} m "
-                "above the table top after settling); the protocol or the object is unstable"
-            )
+        mujoco.mj_step(model, data, nstep=round(SETTLE_TIME / model.opt.timestep))
+        elapsed = SETTLE_TIME
+        half = np.array(C.TABLE_SIZE) / 2.0
+        while True:
+            if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+                return "the physics diverged"
+            pos = data.body(C.OBJECT_BODY).xpos
+            off = np.abs(pos[:2] - np.array(C.TABLE_CENTER_XY)) > half
+            if pos[2] - C.TABLE_TOP_Z < -0.02 or off.any():
+                return f"it left the table (object at {np.round(pos, 3).tolist()} m)"
+            speed = float(np.linalg.norm(data.joint(C.OBJECT_JOINT).qvel[:3]))
+            if speed <= SETTLED_SPEED:
+                mujoco.mj_forward(model, data)
+                return None
+            if elapsed >= MAX_SETTLE_TIME - 1e-9:
+                return f"it still moved at {speed:.3f} m/s after {elapsed:.1f} s"
+            mujoco.mj_step(model, data, nstep=round(0.1 / model.opt.timestep))
+            elapsed += 0.1
 
     def _object_pose(self, scene: CompiledScene) -> np.ndarray:
         body = scene.data.body(C.OBJECT_BODY)
@@ -248,8 +258,21 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             object_id = self.object_ids[int(self.np_random.integers(len(self.object_ids)))]
         asset = self._assets[object_id]
         scene = self._scenes.get(object_id, asset)
-        pose, how = self._world_pose(asset, options)
-        self._settle(scene, pose)
+        explicit = not isinstance(options.get("pose", {}), dict)
+        placements = 0
+        while True:
+            placements += 1
+            pose, how = self._world_pose(asset, options)
+            problem = self._settle(scene, pose)
+            # a pose the caller chose is never silently replaced by another one
+            if problem is None or explicit or placements >= PLACEMENT_ATTEMPTS:
+                break
+        if problem is not None:
+            raise GraspTypeBenchError(
+                f"object {object_id!r} did not come to rest on the table under physics protocol "
+                f"{self.physics.name!r} after {placements} placement(s): {problem}"
+            )
+        how["placement_attempts"] = placements
         self._scene = scene
         self._needs_reset = False
         true_pose = self._object_pose(scene)

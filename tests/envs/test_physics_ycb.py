@@ -10,6 +10,7 @@ import pytest
 from env_helpers import FAST_OBJECTS, power_side_action, upright_pose, world_bounds
 
 import grasp_type_bench  # noqa: F401
+from grasp_type_bench.errors import GraspTypeBenchError
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.scripted import palm_quat
 
@@ -100,3 +101,25 @@ def test_sim_blowup_is_a_failed_trial_and_env_recovers() -> None:
     finally:
         env.close()
     assert FAST_OBJECTS  # the helper set stays importable alongside
+
+
+def test_rolling_objects_come_to_rest_or_are_replaced(ycb_root: Path) -> None:
+    # cans and markers lying on their side roll: the env settles longer or re-draws the placement
+    env = gym.make(
+        "GraspType-v0",
+        object_ids=["005_tomato_soup_can"],
+        spawn_region="train",
+        ycb_root=str(ycb_root),
+    )
+    try:
+        attempts = [env.reset(seed=s)[1]["spawn"]["placement_attempts"] for s in range(12)]
+        assert all(1 <= a <= 5 for a in attempts)
+        off_table = np.eye(4)
+        off_table[:3, 3] = [1.5, 0.0, C.TABLE_TOP_Z + 0.1]
+        with pytest.raises(
+            GraspTypeBenchError,
+            match=r"did not come to rest on the table .* after 1 placement\(s\): it left the table",
+        ):
+            env.reset(seed=0, options={"object": "005_tomato_soup_can", "pose": off_table})
+    finally:
+        env.close()
