@@ -75,7 +75,10 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
     **Randomisation** (all from ``reset(seed=...)``): object (uniform over ``object_ids``), its
     resting pose (by stable-pose probability), position (uniform in the spawn region) and yaw
     (uniform). ``options={"object": id, "pose": (4, 4) world pose or {"xy": (x, y), "yaw": rad,
-    "resting_index": k}}`` overrides them.
+    "resting_index": k}}`` overrides them. The object is left to settle (0.4 s, up to 1.5 s while it
+    still moves, e.g. a rolling can); a seeded placement that does not come to rest on the table is
+    re-drawn from the same generator (up to 5 times, ``info["spawn"]["placement_attempts"]``); an
+    explicit pose is never replaced: it raises instead.
 
     Args:
         object_set: Named object set (``grasp-type-bench objects`` lists them).
