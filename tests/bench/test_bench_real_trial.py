@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from grasp_type_bench.bench.protocol import get_protocol
 from grasp_type_bench.bench.records import TrialRecord
 from grasp_type_bench.bench.runner import make_task, run_benchmark
@@ -39,3 +41,23 @@ def test_trial_is_deterministic_and_records_validate() -> None:
     assert rec.planned_type in ("power", "none")
     assert TrialRecord.from_dict(second).comparable_dict() == rec.comparable_dict()
     assert rec.provenance["asset_hashes"][protocol.object_ids[0]]
+
+
+def test_ray_backend_gives_the_serial_records(tmp_path: Path) -> None:
+    ray = pytest.importorskip(
+        "ray", reason="ray is not installed (pip install 'grasp-type-bench[ray]')"
+    )
+    protocol = get_protocol("smoke")
+    try:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    except Exception as exc:  # pragma: no cover - depends on the machine
+        pytest.skip(f"a local Ray cluster could not start: {exc}")
+    try:
+        run_benchmark(protocol, ["heuristic"], tmp_path / "ray", backend="ray")
+    finally:
+        ray.shutdown()
+    run_benchmark(protocol, ["heuristic"], tmp_path / "serial", backend="serial")
+    serial, remote = _records(tmp_path / "serial"), _records(tmp_path / "ray")
+    for a, b in zip(serial, remote, strict=True):
+        a["provenance"].pop("git_revision"), b["provenance"].pop("git_revision")
+        assert a == b
