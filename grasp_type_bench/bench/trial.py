@@ -21,6 +21,7 @@ import numpy as np
 
 from grasp_type_bench.bench.protocol import BenchmarkProtocol
 from grasp_type_bench.bench.records import RECORD_SCHEMA_VERSION, collect_provenance
+from grasp_type_bench.envs.grasp_type_env import GraspTypeEnv
 from grasp_type_bench.errors import GraspTypeBenchError, SegmentationError
 from grasp_type_bench.grasp_types import parse_grasp_type
 
@@ -80,8 +81,8 @@ def _observe(
 
 
 def _asset_hashes(env: gym.Env, object_id: str) -> dict[str, str]:
-    asset = getattr(env.unwrapped, "_assets", {}).get(object_id)
-    provenance = getattr(asset, "provenance", {}) or {}
+    unwrapped: GraspTypeEnv = env.unwrapped  # type: ignore[assignment]
+    provenance = getattr(unwrapped.object_asset(object_id), "provenance", {}) or {}
     # the asset's provenance holds the mesh SHA-256 (datasets) or the recipe (built-ins) and
     # the decomposition parameters: its hash identifies the simulated geometry
     blob = json.dumps(provenance, sort_keys=True, default=str)

@@ -163,7 +163,6 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._scene: CompiledScene | None = None
         self._episode: dict[str, Any] = {}
         self._needs_reset = True
-        self._last_depth: np.ndarray | None = None
         self._rgb: tuple[mujoco.MjModel, mujoco.Renderer] | None = None
 
     # ------------------------------------------------------------------ reset
@@ -231,6 +230,12 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             mujoco.mj_step(model, data, nstep=round(0.1 / model.opt.timestep))
             elapsed += 0.1
 
+    def object_asset(self, object_id: str) -> Any:
+        """The loaded :class:`~grasp_type_bench.objects.ObjectAsset` of ``object_id`` (loads it)."""
+        if object_id not in self._assets:
+            self._assets[object_id] = self._load(object_id)
+        return self._assets[object_id]
+
     def _object_pose(self, scene: CompiledScene) -> np.ndarray:
         body = scene.data.body(C.OBJECT_BODY)
         pose = np.eye(4)
@@ -240,7 +245,6 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
 
     def _observe(self, scene: CompiledScene) -> dict[str, np.ndarray]:
         frame = scene.camera.render(scene.data)
-        self._last_depth = frame.depth
         return {
             "depth": frame.depth,
             "intrinsics": frame.intrinsics,
@@ -255,11 +259,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         options = dict(options or {})
         if "object" in options:
             object_id = str(options["object"])
-            if object_id not in self._assets:
-                self._assets[object_id] = self._load(object_id)
         else:
             object_id = self.object_ids[int(self.np_random.integers(len(self.object_ids)))]
-        asset = self._assets[object_id]
+        asset = self.object_asset(object_id)
         scene = self._scenes.get(object_id, asset)
         explicit = not isinstance(options.get("pose", {}), dict)
         placements = 0

@@ -30,7 +30,6 @@ __all__ = [
     "LinkClass",
     "TypeRule",
     "classify_grasp",
-    "hand_object_contacts",
 ]
 
 
@@ -121,29 +120,37 @@ class ContactReader:
         self._hand_body_names = {i: model.body(i).name for i in hand_ids}
         self._force = np.zeros(6)
 
+    def _hand_body(self, data: mujoco.MjData, i: int) -> int | None:
+        """Hand body id of contact ``i`` if it is an active hand-object contact, else None."""
+        con = data.contact[i]
+        if con.efc_address < 0:
+            return None
+        b1, b2 = int(self._model.geom_bodyid[con.geom1]), int(self._model.geom_bodyid[con.geom2])
+        if b1 == self._object_body and b2 in self._hand_body_names:
+            return b2
+        if b2 == self._object_body and b1 in self._hand_body_names:
+            return b1
+        return None
+
+    def touching(self, data: mujoco.MjData) -> set[str]:
+        """Names of the hand bodies in active contact with the object (no force computation)."""
+        out = set()
+        for i in range(data.ncon):
+            hand = self._hand_body(data, i)
+            if hand is not None:
+                out.add(self._hand_body_names[hand])
+        return out
+
     def hand_object(self, data: mujoco.MjData) -> list[tuple[str, float]]:
         """(hand body name, normal force [N]) for every active hand-object contact."""
         out: list[tuple[str, float]] = []
-        body_of = self._model.geom_bodyid
         for i in range(data.ncon):
-            con = data.contact[i]
-            b1, b2 = int(body_of[con.geom1]), int(body_of[con.geom2])
-            if b1 == self._object_body and b2 in self._hand_body_names:
-                hand = b2
-            elif b2 == self._object_body and b1 in self._hand_body_names:
-                hand = b1
-            else:
-                continue
-            if con.efc_address < 0:
+            hand = self._hand_body(data, i)
+            if hand is None:
                 continue
             mujoco.mj_contactForce(self._model, data, i, self._force)
             out.append((self._hand_body_names[hand], float(abs(self._force[0]))))
         return out
-
-
-def hand_object_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> ContactSummary:
-    """Summary of hand-object contact forces (convenience wrapper over :class:`ContactReader`)."""
-    return summarize(ContactReader(model).hand_object(data))
 
 
 def summarize(contacts: Iterable[tuple[str, float]]) -> ContactSummary:

@@ -139,7 +139,7 @@ class GraspExecutor:
 
     def _touching_fingers(self, data: mujoco.MjData) -> np.ndarray:
         touching = np.zeros(4, dtype=bool)
-        for name, _force in self._contacts.hand_object(data):
+        for name in self._contacts.touching(data):  # every control step: no forces needed
             for k, finger in enumerate(C.FINGERS):
                 if f"{finger}_link" in name:
                     touching[k] = True
