@@ -44,9 +44,9 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import grasp_type_bench  # noqa: E402, F401  (registers the envs)
+from grasp_type_bench.configs import coerce_config  # noqa: E402
 from grasp_type_bench.sim import constants as C  # noqa: E402
 from grasp_type_bench.sim.executor import TrialConfig  # noqa: E402
-from grasp_type_bench.sim.hand_control import CloseConfig  # noqa: E402
 from grasp_type_bench.sim.scripted import side_grasp_pose  # noqa: E402
 
 #: Object positions [m]: where the scripted side grasp is reachable for every object.
@@ -131,9 +131,14 @@ def run_block(
 
 
 def bench(
-    env_id: str, object_id: str, trials: int, repeats: int, trial: TrialConfig
+    env_id: str,
+    object_id: str,
+    trials: int,
+    repeats: int,
+    trial: TrialConfig,
+    final_observation: str = "render",
 ) -> dict[str, Any]:
-    env = gym.make(env_id, object_ids=[object_id], trial=trial)
+    env = gym.make(env_id, object_ids=[object_id], trial=trial, final_observation=final_observation)
     try:
         run_block(env, object_id, 1, seed=999)  # warm-up: compile, GL context, caches
         blocks = [run_block(env, object_id, trials, seed=100 * r) for r in range(repeats)]
@@ -179,29 +184,29 @@ def main() -> None:
     parser.add_argument("--no-profile", action="store_true", help="skip the cProfile run")
     parser.add_argument("--json", default=None, help="also write the rows to this JSON file")
     parser.add_argument(
-        "--stall-speed",
-        type=float,
+        "--trial",
         default=None,
-        help="what-if: CloseConfig.stall_speed [rad/s] (default: the env's)",
+        help="what-if: TrialConfig fields as JSON, nested for the closing controller, e.g. "
+        '\'{"lift_time": 0.6, "close": {"stall_speed": 0.1}}\' (default: the env\'s)',
     )
     parser.add_argument(
-        "--close-timeout",
-        type=float,
-        default=None,
-        help="what-if: CloseConfig.timeout [s] (default: the env's)",
+        "--objects", default=None, help="comma-separated object ids (default: all three)"
+    )
+    parser.add_argument(
+        "--final-observation",
+        default="render",
+        choices=["render", "initial"],
+        help="the env's final_observation (render: its default; initial: skip the step's render)",
     )
     args = parser.parse_args()
-    changes = {
-        k: v
-        for k, v in (("stall_speed", args.stall_speed), ("timeout", args.close_timeout))
-        if v is not None
-    }
-    trial = TrialConfig(close=CloseConfig(**changes))
+    trial = coerce_config(TrialConfig, json.loads(args.trial) if args.trial else None, "--trial")
     objects = ["builtin/chips_can"]
     if os.environ.get("GRASP_TYPE_BENCH_YCB"):
         objects += ["006_mustard_bottle", "019_pitcher_base"]
+    if args.objects:
+        objects = [o.strip() for o in args.objects.split(",") if o.strip()]
     rows = [
-        bench(env_id, oid, args.trials, args.repeats, trial)
+        bench(env_id, oid, args.trials, args.repeats, trial, args.final_observation)
         for env_id in ("GraspType-v0", "GraspTypeFloating-v0")
         for oid in objects
     ]
@@ -210,7 +215,8 @@ def main() -> None:
         f"MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, "
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average "
         f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; best of {args.repeats} x {args.trials} "
-        f"trials, one process, one thread; closing controller {trial.close}\n"
+        f"trials, one process, one thread; final_observation={args.final_observation!r}; "
+        f"{trial}\n"
     )
     print(
         "| env | object | trials/s/core (wall) | trials per CPU-s | trial [ms] "

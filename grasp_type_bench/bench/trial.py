@@ -52,7 +52,10 @@ def _get_env(protocol: BenchmarkProtocol, object_id: str) -> gym.Env:
     key = json.dumps([protocol.env_id, kwargs], sort_keys=True)
     env = _ENVS.get(key)
     if env is None:
-        env = gym.make(protocol.env_id, object_ids=[object_id], **kwargs)
+        # the terminal observation is never read here: skip its render
+        env = gym.make(
+            protocol.env_id, object_ids=[object_id], final_observation="initial", **kwargs
+        )
         _ENVS[key] = env
     return env
 

@@ -32,6 +32,12 @@ MAX_SETTLE_TIME = 1.5
 SETTLED_SPEED = 0.05
 #: ...and a seeded placement that never comes to rest is re-drawn (from the same rng) this often.
 PLACEMENT_ATTEMPTS = 5
+#: Valid ``final_observation`` values (see :class:`GraspTypeEnv`).
+FINAL_OBSERVATIONS: tuple[str, ...] = ("render", "initial")
+
+
+def _copy_obs(obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {k: v.copy() for k, v in obs.items()}
 
 
 class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
@@ -62,7 +68,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
     and to the grasp (unreachable -> ``unreachable``); straight-line approach with the preshape
     (robot touching table or object -> ``approach_collision``); close with the type's controller
     (power: finger joints 1-3 and thumb 14-15; precision: finger joints 1-2 and thumb 14-15; each
-    finger stops on contact and stall), stiffen; lift 15 cm; hold 0.5 s; judge.
+    finger stops when its closing joints stall), stiffen; lift 15 cm; hold 0.3 s; judge.
 
     **Success**: ``lift_success`` (the object ends >= 5 cm above its rest height and off the table)
     and ``executed_type == planned type`` (executed type from contact forces, see
@@ -92,6 +98,10 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         arm: True: hand on the LBR4 arm. False: floating hand (GraspTypeFloating-v0).
         ycb_root: YCB data root (default ``$GRASP_TYPE_BENCH_YCB``).
         bigbird_root: BigBird data root (default ``$GRASP_TYPE_BENCH_BIGBIRD``).
+        final_observation: What ``step`` returns as the observation: ``"render"`` (default) a
+            new depth image of the scene after the trial; ``"initial"`` the observation
+            ``reset`` returned (copied), saving one render per trial for callers that never
+            read the terminal observation (the benchmark runner and the data collector).
 
     Version history: v0 (2026-12): first release.
     """
@@ -113,6 +123,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         arm: bool = True,
         ycb_root: str | None = None,
         bigbird_root: str | None = None,
+        final_observation: str = "render",
     ) -> None:
         from grasp_type_bench.objects import load_object
         from grasp_type_bench.objects import object_set as resolve_set
@@ -122,6 +133,13 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
                 f"render_mode {render_mode!r} unsupported; valid: None, "
                 f"{self.metadata['render_modes']}"
             )
+        if final_observation not in FINAL_OBSERVATIONS:
+            raise ConfigError(
+                f"final_observation {final_observation!r} unsupported; valid: "
+                f"{list(FINAL_OBSERVATIONS)}"
+            )
+        self.final_observation = final_observation
+        self._initial_obs: dict[str, np.ndarray] | None = None
         self._kwargs = {
             "object_set": object_set,
             "object_ids": list(object_ids) if object_ids is not None else None,
@@ -133,6 +151,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             "arm": arm,
             "ycb_root": ycb_root,
             "bigbird_root": bigbird_root,
+            "final_observation": final_observation,
         }
         self.render_mode = render_mode
         self.object_ids: tuple[str, ...] = (
@@ -282,7 +301,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._needs_reset = False
         true_pose = self._object_pose(scene)
         self._episode = {"object_id": object_id, "object_pose": true_pose.tolist(), "spawn": how}
-        return self._observe(scene), copy.deepcopy(self._episode)
+        obs = self._observe(scene)
+        self._initial_obs = obs if self.final_observation == "initial" else None
+        return _copy_obs(obs) if self._initial_obs is not None else obs, copy.deepcopy(
+            self._episode
+        )
 
     # ------------------------------------------------------------------ step
     def step(
@@ -304,7 +327,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             "final_object_pose": self._object_pose(scene).tolist(),
         }
         reward = 1.0 if outcome.success else 0.0
-        return self._observe(scene), reward, True, False, info
+        if self._initial_obs is not None:
+            obs, self._initial_obs = self._initial_obs, None
+        else:
+            obs = self._observe(scene)
+        return obs, reward, True, False, info
 
     # ------------------------------------------------------------------ misc
     def render(self) -> np.ndarray | None:

@@ -111,7 +111,7 @@ class CollectionConfig:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"CollectionConfig.seed must be an integer >= 0, got {self.seed!r}")
         env_kwargs = {"spawn_region": "train", **dict(self.env_kwargs)}
-        for bad in ("object_set", "object_ids", "render_mode"):
+        for bad in ("object_set", "object_ids", "render_mode", "final_observation"):
             if bad in env_kwargs:
                 raise ConfigError(f"CollectionConfig.env_kwargs must not set {bad!r}")
         object.__setattr__(self, "object_ids", ids)

@@ -140,7 +140,8 @@ def init_worker(env_kwargs: Mapping[str, Any], heuristic_options: Mapping[str, A
     env_id = ENV_ID if kw.pop("arm", True) else "GraspTypeFloating-v0"
     # No passive env checker: after a reset that raised (an object that does not settle) its
     # data-reuse check fails on the next reset; the env's contract is tested with the env.
-    _STATE["env"] = gym.make(env_id, disable_env_checker=True, **kw)
+    # The terminal observation is never read here: skip its render.
+    _STATE["env"] = gym.make(env_id, disable_env_checker=True, final_observation="initial", **kw)
     _STATE["heuristic"] = HeuristicPlanner(**dict(heuristic_options))
 
 

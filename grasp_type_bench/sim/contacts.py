@@ -132,15 +132,6 @@ class ContactReader:
             return b1
         return None
 
-    def touching(self, data: mujoco.MjData) -> set[str]:
-        """Names of the hand bodies in active contact with the object (no force computation)."""
-        out = set()
-        for i in range(data.ncon):
-            hand = self._hand_body(data, i)
-            if hand is not None:
-                out.add(self._hand_body_names[hand])
-        return out
-
     def hand_object(self, data: mujoco.MjData) -> list[tuple[str, float]]:
         """(hand body name, normal force [N]) for every active hand-object contact."""
         out: list[tuple[str, float]] = []

@@ -53,9 +53,9 @@ class TrialConfig:
     approach_waypoints: int = 5
     settle_time: float = 0.1
     lift_height: float = 0.15
-    lift_time: float = 1.0
+    lift_time: float = 0.6
     lift_waypoints: int = 5
-    hold_time: float = 0.5
+    hold_time: float = 0.3
     success_rise: float = 0.05
     in_hand_slip: float = 0.03
     close: CloseConfig = field(default_factory=CloseConfig)
@@ -136,14 +136,6 @@ class GraspExecutor:
             if pair == {self._object, self._table}:
                 return True
         return False
-
-    def _touching_fingers(self, data: mujoco.MjData) -> np.ndarray:
-        touching = np.zeros(4, dtype=bool)
-        for name in self._contacts.touching(data):  # every control step: no forces needed
-            for k, finger in enumerate(C.FINGERS):
-                if f"{finger}_link" in name:
-                    touching[k] = True
-        return touching
 
     def _object_in_palm(self, data: mujoco.MjData) -> np.ndarray:
         rot = data.site_xmat[self._palm_site].reshape(3, 3)
@@ -258,8 +250,7 @@ class GraspExecutor:
         # 3. close with the type's controller, then stiffen
         closer = FingerCloser(grasp_type, hand, self._limits, cfg.close, self._dt)
         for _ in range(max(1, round(cfg.close.timeout / self._dt))):
-            touching = self._touching_fingers(data)
-            targets16 = closer.update(data.qpos[self._hand_q], data.qvel[self._hand_v], touching)
+            targets16 = closer.update(data.qpos[self._hand_q], data.qvel[self._hand_v])
             data.ctrl[self._hand_act] = targets16
             self._chunk(data)
             if closer.done:

@@ -5,10 +5,16 @@
   thumb 14, 15.
 * The finger base joints (0, 4, 8) and thumb 12, 13 keep the planner's values.
 
-Each finger closes at constant velocity and stops on its own when it touches the object and its
-closing joints stall (FINDINGS.md: with force-limited servos a velocity test alone only ends on a
-timeout). Then the grip is stiffened: each closing joint's target is set a fixed angle past where
-it stopped, so the servos push at (up to) their force limit.
+Each finger closes at constant velocity and stops on its own when its closing joints stall, as in
+the authors' controller (joint velocities ≈ 0), whatever blocks it: the object, another finger,
+the palm or the table. A joint counts as stalled when it moves slower than ``stall_speed`` while
+its target is *pinned*: ``max_lead`` ahead of it (the servo pushes and the joint does not follow)
+or at its upper limit. A free joint follows its target closely, so the pin test tells "blocked"
+from "not started yet" or "moving"; no contact sensing is needed (measured: fingers blocked by
+the thumb or by each other never touch the object, and a touch requirement kept them closing
+until the timeout). A stopped finger keeps its targets, and so keeps pushing. When every finger
+has stopped (or at the timeout) the grip is stiffened: each closing joint's target is set a fixed
+angle past its measured angle, so the servos push at (up to) their force limit.
 """
 
 from __future__ import annotations
@@ -37,20 +43,25 @@ class CloseConfig:
 
     Attributes:
         finger_speed: Closing velocity of non-thumb finger joints [rad/s]. The authors' code used
-            0.2; we close 4x faster to keep trials short (a sweep is in docs/physics.md).
+            0.2; we close 8x faster to keep trials short (measured in docs/performance.md).
         thumb_speed: Closing velocity of thumb joints [rad/s] (code: 0.25, scaled the same).
         max_lead: Largest allowed gap between a joint's target and its measured angle [rad]
             (FINDINGS.md: more lets fingers slam into and sink into objects).
-        stall_speed: A finger has stalled when all its closing joints move slower than this [rad/s].
-        stall_steps: Consecutive control steps of contact + stall that stop a finger.
+        stall_speed: A closing joint with a pinned target has stalled when it moves slower than
+            this [rad/s].
+        pin_tolerance: A target is pinned when it is within this of ``max_lead`` ahead of its
+            joint, or of the joint's upper limit [rad].
+        stall_steps: Consecutive control steps with every closing joint stalled that stop a
+            finger.
         timeout: Longest closing phase [s].
         squeeze: Angle past the stop angle the targets are set to when stiffening [rad].
     """
 
-    finger_speed: float = 0.8
-    thumb_speed: float = 1.0
+    finger_speed: float = 1.6
+    thumb_speed: float = 2.0
     max_lead: float = 0.2
-    stall_speed: float = 0.05
+    stall_speed: float = 0.2
+    pin_tolerance: float = 0.02
     stall_steps: int = 3
     timeout: float = 2.5
     squeeze: float = 0.3
@@ -61,11 +72,17 @@ class CloseConfig:
             "thumb_speed",
             "max_lead",
             "stall_speed",
+            "pin_tolerance",
             "timeout",
             "squeeze",
         ):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"CloseConfig.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.pin_tolerance >= self.max_lead:
+            raise ConfigError(
+                f"CloseConfig.pin_tolerance must be < max_lead ({self.max_lead!r}), got "
+                f"{self.pin_tolerance!r}"
+            )
         if self.stall_steps < 1:
             raise ConfigError(f"CloseConfig.stall_steps must be >= 1, got {self.stall_steps!r}")
 
@@ -111,34 +128,31 @@ class FingerCloser:
         """(16,) current servo targets [rad]."""
         return self._targets
 
-    def update(self, qpos: np.ndarray, qvel: np.ndarray, touching: np.ndarray) -> np.ndarray:
+    def update(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """Advance one control step.
 
         Args:
             qpos: (16,) measured hand joint angles [rad].
             qvel: (16,) measured hand joint velocities [rad/s].
-            touching: (4,) whether each finger touches the object.
 
         Returns:
             (16,) new servo targets [rad].
         """
+        cfg = self._config
         q = qpos[self._joints]
         moving = ~self._stopped[self._finger]
-        ahead = np.minimum(self._targets[self._joints] + self._step, q + self._config.max_lead)
-        new = np.where(moving, np.minimum(ahead, self._upper), self._targets[self._joints])
+        cap = np.minimum(q + cfg.max_lead, self._upper)
+        old = self._targets[self._joints]
+        new = np.where(moving, np.minimum(old + self._step, cap), old)
         self._targets[self._joints] = new
-        slow = np.abs(qvel[self._joints]) < self._config.stall_speed
-        at_limit = q >= self._upper - 1e-3
+        stalled = (np.abs(qvel[self._joints]) < cfg.stall_speed) & (new >= cap - cfg.pin_tolerance)
         for finger in np.flatnonzero(~self._stopped):
-            mask = self._finger == finger
-            stalled = bool(np.all(slow[mask] | at_limit[mask]))
-            if bool(np.all(at_limit[mask])) or (stalled and touching[finger]):
+            if bool(np.all(stalled[self._finger == finger])):
                 self._stall_count[finger] += 1
             else:
                 self._stall_count[finger] = 0
-            if self._stall_count[finger] >= self._config.stall_steps:
-                self._stopped[finger] = True
-                self._targets[self._joints[mask]] = q[mask]
+            if self._stall_count[finger] >= cfg.stall_steps:
+                self._stopped[finger] = True  # its targets stay: the finger keeps pushing
         return self._targets
 
     def stiffen(self, qpos: np.ndarray) -> np.ndarray:

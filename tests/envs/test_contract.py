@@ -174,3 +174,27 @@ def test_render_modes() -> None:
     frame = e.render()
     assert frame.shape == (424, 512, 3) and frame.dtype == np.uint8 and frame.std() > 1
     e.close()
+
+
+def test_final_observation_initial_skips_the_render_and_changes_nothing_else() -> None:
+    rendered = gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1])
+    initial = gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], final_observation="initial")
+    try:
+        outs = []
+        for e in (rendered, initial):
+            obs0, info = e.reset(seed=5, options={"pose": upright_pose(e, FAST_OBJECTS[0])})
+            obs1, reward, term, _trunc, out = e.step(power_side_action(e, info))
+            assert term and e.observation_space.contains(obs1)
+            outs.append((obs0, obs1, reward, out))
+        (r0, r1, r_rew, r_out), (i0, i1, i_rew, i_out) = outs
+        assert r_out["lift_success"]  # the scene moved: the rendered final image differs
+        assert not np.array_equal(r0["depth"], r1["depth"])
+        assert np.array_equal(i1["depth"], i0["depth"]) and i1["depth"] is not i0["depth"]
+        assert np.array_equal(r0["depth"], i0["depth"])
+        assert r_rew == i_rew
+        assert {k: v for k, v in r_out.items()} == {k: v for k, v in i_out.items()}
+    finally:
+        rendered.close()
+        initial.close()
+    with pytest.raises(ConfigError, match=r"final_observation 'last' unsupported; valid: "):
+        GraspTypeEnv(object_ids=FAST_OBJECTS[:1], final_observation="last")

@@ -46,8 +46,10 @@ def test_fingertip_grasp_on_small_object_is_precision(ycb_env: gym.Env) -> None:
     info = _reset_upright(ycb_env, "005_tomato_soup_can")
     lo, hi = world_bounds(ycb_env, "005_tomato_soup_can", np.asarray(info["object_pose"]))
     centre = (lo + hi) / 2.0
-    # palm 8 cm above the lid, approach straight down, thumb toward +y: a three-finger pinch
-    pos = np.array([centre[0] - 0.05, centre[1] - 0.016, hi[2] + 0.08])
+    # palm 9 cm above the lid, approach straight down, thumb toward +y: a three-finger pinch
+    # (at 8 cm the thumb's base link sits 1 cm from the can, and the closing fingers push the can
+    # against it: a power grasp by the contact rule)
+    pos = np.array([centre[0] - 0.05, centre[1] - 0.016, hi[2] + 0.09])
     quat = palm_quat(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))
     preshape = np.array([0.06, -0.09, -0.2, 0.43, 0.2, 0.38, 0.98, 0.9])
     action = {"grasp_type": 0, "palm_pose": np.concatenate([pos, quat]), "preshape": preshape}
