@@ -4,30 +4,55 @@ A planner maps an env observation to a :class:`GraspPlan` (the env's action plus
 and diagnostics). Planners are looked up by name with :func:`make_planner`; built-ins register with
 :func:`register_planner`, third-party packages through the entry-point group
 ``grasp_type_bench.planners`` (see ``docs/writing_a_planner.md``).
+
+Names are re-exported lazily, so ``import grasp_type_bench.planners`` (the CLI) does not load
+the heuristic (scipy, the perception stage) until a planner is needed; the registry imports
+the built-in planner modules on its first look-up, which registers them.
 """
 
 from __future__ import annotations
 
-from grasp_type_bench.planners.base import GraspPlan, Planner, resolve_grasp_type
-from grasp_type_bench.planners.errors import (
-    DuplicatePlannerError,
-    InvalidPlanError,
-    PlannerLoadError,
-    UnknownPlannerError,
-    UnsupportedGraspTypeError,
-)
+import importlib
+from typing import TYPE_CHECKING, Any
 
-# The heuristic module registers the built-in "heuristic" planner when imported.
-from grasp_type_bench.planners.heuristic import HeuristicPlanner
-from grasp_type_bench.planners.heuristic_config import HeuristicConfig
-from grasp_type_bench.planners.registry import (
-    ENTRY_POINT_GROUP,
-    PlannerInfo,
-    PlannerRegistry,
-    available_planners,
-    make_planner,
-    register_planner,
-)
+if TYPE_CHECKING:
+    from grasp_type_bench.planners.base import GraspPlan, Planner, resolve_grasp_type
+    from grasp_type_bench.planners.errors import (
+        DuplicatePlannerError,
+        InvalidPlanError,
+        PlannerLoadError,
+        UnknownPlannerError,
+        UnsupportedGraspTypeError,
+    )
+    from grasp_type_bench.planners.heuristic import HeuristicPlanner
+    from grasp_type_bench.planners.heuristic_config import HeuristicConfig
+    from grasp_type_bench.planners.registry import (
+        ENTRY_POINT_GROUP,
+        PlannerInfo,
+        PlannerRegistry,
+        available_planners,
+        make_planner,
+        register_planner,
+    )
+
+_EXPORTS: dict[str, str] = {
+    "GraspPlan": "base",
+    "Planner": "base",
+    "resolve_grasp_type": "base",
+    "DuplicatePlannerError": "errors",
+    "InvalidPlanError": "errors",
+    "PlannerLoadError": "errors",
+    "UnknownPlannerError": "errors",
+    "UnsupportedGraspTypeError": "errors",
+    "HeuristicPlanner": "heuristic",
+    "HeuristicConfig": "heuristic_config",
+    "ENTRY_POINT_GROUP": "registry",
+    "PlannerInfo": "registry",
+    "PlannerRegistry": "registry",
+    "available_planners": "registry",
+    "make_planner": "registry",
+    "register_planner": "registry",
+}
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -47,3 +72,16 @@ __all__ = [
     "register_planner",
     "resolve_grasp_type",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
