@@ -2,8 +2,11 @@
 
 A protocol fixes everything that makes success rates comparable (REFERENCE.md §8): the objects,
 how many seeded poses each gets, the grasp types, trials per cell, the base seed, the physics
-protocol and the env id. Its :meth:`BenchmarkProtocol.hash` is stored with every trial record; a
-results directory refuses records of another hash.
+protocol, the env id, the spawn region, and the env's trial settings (``TrialConfig``: timing,
+closing controller, thresholds) and camera, written out in full, so a change of the package's
+defaults changes the hash instead of silently mixing results. Its
+:meth:`BenchmarkProtocol.hash` is stored with every trial record; a results directory refuses
+records of another hash.
 
 Seeds (shared by all planners, so every planner sees the same poses):
 
@@ -132,6 +135,12 @@ class BenchmarkProtocol:
             accepted and stored as its hash string. Records also carry the hash in provenance.
         env_id: Gymnasium id of the env the trials run in.
         spawn_region: Where test poses are sampled.
+        trial: The env's trial settings, a dict of
+            :class:`~grasp_type_bench.sim.executor.TrialConfig` fields (nested for ``close`` and
+            ``type_rule``); None: the package's defaults. Stored complete (missing fields filled
+            with the defaults), so equal settings give equal hashes.
+        camera: The env's camera, a dict of
+            :class:`~grasp_type_bench.sim.camera_config.CameraConfig` fields; None: defaults.
     """
 
     name: str
@@ -145,6 +154,8 @@ class BenchmarkProtocol:
     physics_protocol: str = "v0"
     env_id: str = "GraspType-v0"
     spawn_region: SpawnRegion = dataclasses.field(default_factory=SpawnRegion)
+    trial: Mapping[str, Any] | None = None
+    camera: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -176,6 +187,8 @@ class BenchmarkProtocol:
             raise ConfigError(
                 f"protocol spawn_region must be a SpawnRegion, got {self.spawn_region!r}"
             )
+        object.__setattr__(self, "trial", _complete("trial", self.trial))
+        object.__setattr__(self, "camera", _complete("camera", self.camera))
 
     def _check_objects(self) -> None:
         if (self.object_set is None) == (self.object_ids is None):
@@ -245,6 +258,20 @@ class BenchmarkProtocol:
         return self.poses_per_object * self.trials_per_cell
 
 
+def _complete(field: str, value: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The full settings dict of ``trial`` or ``camera`` (validated; defaults filled in)."""
+    from grasp_type_bench.configs import coerce_config  # the sim stage: imported on first use
+    from grasp_type_bench.sim.camera_config import CameraConfig
+    from grasp_type_bench.sim.executor import TrialConfig
+
+    cls = TrialConfig if field == "trial" else CameraConfig
+    if value is not None and not isinstance(value, Mapping):
+        raise ConfigError(f"protocol {field} must be a dict of {cls.__name__} fields or None")
+    config: Any = coerce_config(cls, None if value is None else dict(value), f"protocol {field}")
+    out: dict[str, Any] = json.loads(canonical_json(dataclasses.asdict(config)))
+    return out
+
+
 _REGISTRY: dict[str, BenchmarkProtocol] = {}
 
 
@@ -281,17 +308,17 @@ def get_protocol(name: str) -> BenchmarkProtocol:
 #: The paper's real-robot study (Sec. IV-B): 8 objects × 5 poses × {precision, power}, one trial
 #: per cell, every planner on the same poses (3 planners × 2 types × 40 = 240 trials).
 PAPER = register_protocol(
-    BenchmarkProtocol(name="paper", version=1, object_set="paper", base_seed=2019)
+    BenchmarkProtocol(name="paper", version=2, object_set="paper", base_seed=2019)
 )
 #: The same on the built-in stand-ins of the paper objects (no dataset needed).
 PAPER_BUILTIN = register_protocol(
-    BenchmarkProtocol(name="paper-builtin", version=1, object_set="builtin-paper", base_seed=2019)
+    BenchmarkProtocol(name="paper-builtin", version=2, object_set="builtin-paper", base_seed=2019)
 )
 #: Two objects × one pose: for tests and smoke runs.
 SMOKE = register_protocol(
     BenchmarkProtocol(
         name="smoke",
-        version=1,
+        version=2,
         object_ids=("builtin/mustard_bottle", "builtin/chips_can"),
         poses_per_object=1,
         base_seed=7,

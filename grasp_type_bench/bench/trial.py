@@ -44,6 +44,8 @@ def _env_kwargs(protocol: BenchmarkProtocol) -> dict[str, Any]:
     return {
         "spawn_region": [[cx - sx / 2, cx + sx / 2], [cy - sy / 2, cy + sy / 2]],
         "physics": protocol.physics_protocol,
+        "trial": dict(protocol.trial or {}),
+        "camera": dict(protocol.camera or {}),
     }
 
 

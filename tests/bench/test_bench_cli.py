@@ -91,7 +91,7 @@ def test_bench_command_runs_and_resumes(tmp_path: Path) -> None:
 def test_bench_refuses_another_protocol(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     smoke = get_protocol("smoke")
     ResultStore.open(
-        tmp_path, dataclasses.replace(smoke, version=2), smoke.object_ids or ()
+        tmp_path, dataclasses.replace(smoke, version=smoke.version + 1), smoke.object_ids or ()
     ).close()
     argv = [
         "bench",
@@ -104,7 +104,8 @@ def test_bench_refuses_another_protocol(tmp_path: Path, capsys: pytest.CaptureFi
         "--no-progress",
     ]
     assert main(argv) == 1
-    assert "refusing to add results of protocol 'smoke' v1" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"refusing to add results of protocol 'smoke' v{smoke.version}" in err
 
 
 def test_bench_without_the_trial_module_says_so(

@@ -36,6 +36,8 @@ CHANGES: dict[str, Any] = {
     "physics_protocol": "other",
     "env_id": "GraspType-v1",
     "spawn_region": SpawnRegion(size_xy=(0.4, 0.3)),
+    "trial": {"hold_time": 0.4},
+    "camera": {"focal_px": 400.0},
 }
 
 
@@ -66,7 +68,38 @@ def test_hash_is_stable_across_processes_and_pinned() -> None:
     assert get_protocol("smoke").hash() == SMOKE_HASH
 
 
-SMOKE_HASH = "5e2f4089b525de057558f170f56c145bfe87f1219e5b9338ea04c3952551c6e4"
+SMOKE_HASH = "07c34d0cf3f02f1f205778b6c4bb4c82104e651f2b533d82d854a234b367cec0"
+
+
+def test_trial_and_camera_are_stored_complete_so_equal_settings_hash_equal() -> None:
+    from grasp_type_bench.sim.executor import TrialConfig
+
+    full = BASE.to_dict()["trial"]
+    assert full["close"]["finger_speed"] == TrialConfig().close.finger_speed
+    assert full["hold_time"] == TrialConfig().hold_time
+    explicit = dataclasses.replace(BASE, trial=full)
+    partial = dataclasses.replace(BASE, trial={"hold_time": TrialConfig().hold_time})
+    assert explicit.hash() == partial.hash() == BASE.hash()
+    # a nested change (the closing controller) changes the hash too
+    slow = dataclasses.replace(BASE, trial={"close": {"finger_speed": 0.8}})
+    assert slow.hash() != BASE.hash()
+    assert slow.trial["close"]["thumb_speed"] == TrialConfig().close.thumb_speed
+
+
+def test_bad_trial_settings_name_the_field() -> None:
+    with pytest.raises(ConfigError, match=r"bad protocol trial fields \['hold'\]"):
+        dataclasses.replace(BASE, trial={"hold": 1.0})
+    with pytest.raises(ConfigError, match="protocol camera must be a dict"):
+        dataclasses.replace(BASE, camera=3)  # type: ignore[arg-type]
+
+
+def test_the_benchmark_env_is_made_with_the_protocols_trial_and_camera() -> None:
+    from grasp_type_bench.bench.trial import _env_kwargs
+
+    proto = dataclasses.replace(get_protocol("smoke"), trial={"lift_time": 0.9})
+    kwargs = _env_kwargs(proto)
+    assert kwargs["trial"]["lift_time"] == 0.9 and kwargs["trial"] == proto.trial
+    assert kwargs["camera"] == proto.camera
 
 
 def test_json_round_trip() -> None:

@@ -58,8 +58,8 @@ def test_other_protocol_refused(tmp_path: Path) -> None:
     with pytest.raises(ProtocolMismatchError) as info:
         ResultStore.open(tmp_path, other, IDS)
     assert str(info.value) == (
-        f"{tmp_path / RESULTS_FILE} holds results of protocol 'smoke' v1 (hash "
-        f"{SMOKE.hash()[:12]}); refusing to add results of protocol 'smoke' v1 (hash "
+        f"{tmp_path / RESULTS_FILE} holds results of protocol 'smoke' v{SMOKE.version} (hash "
+        f"{SMOKE.hash()[:12]}); refusing to add results of protocol 'smoke' v{SMOKE.version} (hash "
         f"{other.hash()[:12]}). Results of different protocols are never merged: use another "
         "output directory"
     )

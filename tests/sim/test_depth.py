@@ -78,3 +78,27 @@ def test_camera_config_errors_name_the_value() -> None:
         CameraConfig(focal_px=0.0)
     with pytest.raises(ConfigError, match="min_range < max_range"):
         CameraConfig(min_range=5.0)
+
+
+def test_skipped_render_passes_leave_depth_bit_identical() -> None:
+    # DepthCamera switches off shadows, reflections and the skybox; a plain mujoco.Renderer
+    # with every default pass on must give the same bytes (robot, object and table in view).
+    from grasp_type_bench.objects import load_object
+
+    config = CameraConfig()
+    model = build_model(load_object("builtin/mustard_bottle"), camera=config)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    with DepthCamera(model, config) as camera:
+        ours = camera.render(data).depth
+    plain = mujoco.Renderer(model, height=config.height, width=config.width)
+    try:
+        plain.enable_depth_rendering()
+        plain.update_scene(data, camera=C.CAMERA)
+        assert plain.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] == 1
+        ref = np.asarray(plain.render(), dtype=np.float32)
+    finally:
+        plain.close()
+    ref = np.where((ref < config.min_range) | (ref > config.max_range), np.float32(0.0), ref)
+    assert (ours > 0).sum() > 100_000
+    assert np.array_equal(ours, ref)
