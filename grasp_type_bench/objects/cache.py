@@ -2,27 +2,38 @@
 
 An entry holds numeric arrays and a JSON manifest (schema version, the full key payload and a
 SHA-256 of the arrays). Writes go to a temporary file in the same folder, are flushed to disk and
-then moved into place with ``os.replace``, so a reader sees either no entry or a whole one, and two
-processes building the same object at once both end with a good entry (the last rename wins; both
-wrote the same content). A truncated or edited entry fails its checksum and reads as a miss, so it
-is rebuilt. No pickle: ``np.load(allow_pickle=False)``.
+then moved into place with ``os.replace``, so a reader sees either no entry or a whole one. A
+process about to build a missing entry first takes an exclusive lock on a ``.lock`` file next to
+it (:func:`entry_lock`, POSIX ``flock``) and looks again, so parallel workers wait for the one
+that builds the entry instead of each repeating the work; the operating system drops the lock of
+a process that dies. (Without ``fcntl``, e.g. on Windows, there is no lock: both processes build
+it and the last rename wins; both wrote the same content.) A truncated or edited entry fails
+its checksum and reads as a miss, so it is rebuilt. No pickle: ``np.load(allow_pickle=False)``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 import tempfile
 import warnings
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["CACHE_SCHEMA", "arrays_sha256", "cache_key", "read_entry", "write_entry"]
+__all__ = [
+    "CACHE_SCHEMA",
+    "arrays_sha256",
+    "cache_key",
+    "entry_lock",
+    "read_entry",
+    "write_entry",
+]
 
 #: Bump when the content or meaning of an entry changes; old entries then miss.
 CACHE_SCHEMA = 1
@@ -42,6 +53,23 @@ def arrays_sha256(arrays: Mapping[str, np.ndarray]) -> str:
         digest.update(f"{name}|{arr.dtype.str}|{arr.shape}|".encode())
         digest.update(arr.tobytes())
     return digest.hexdigest()
+
+
+@contextlib.contextmanager
+def entry_lock(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``path`` + ``.lock`` (blocking) while building that entry."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock (see the module docstring)
+        yield
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(path.name + ".lock"), "a+b") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
 def write_entry(path: Path, arrays: Mapping[str, np.ndarray], manifest: Mapping[str, Any]) -> None:

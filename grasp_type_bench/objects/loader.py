@@ -154,11 +154,26 @@ def _mesh_asset(
     safe = re.sub(r"[^A-Za-z0-9_.-]", "_", entry.object_id)
     entry_path = cache_root / "objects" / f"{safe}-{key[:24]}.npz"
     hit = cache.read_entry(entry_path, key)
-    if hit is not None:
-        arrays, manifest = hit
-        asset = _from_arrays(entry, arrays, manifest)
-        object.__setattr__(asset, "provenance", {**asset.provenance, "cache": "hit"})
-        return asset
+    if hit is None:
+        with cache.entry_lock(entry_path):  # another process may be building it: wait, look again
+            hit = cache.read_entry(entry_path, key)
+            if hit is None:
+                return _build_mesh_asset(entry, path, scale, params, payload, key, entry_path)
+    arrays, manifest = hit
+    asset = _from_arrays(entry, arrays, manifest)
+    object.__setattr__(asset, "provenance", {**asset.provenance, "cache": "hit"})
+    return asset
+
+
+def _build_mesh_asset(
+    entry: CatalogEntry,
+    path: Path,
+    scale: float | None,
+    params: CoacdParams,
+    payload: dict[str, Any],
+    key: str,
+    entry_path: Path,
+) -> ObjectAsset:
     mesh = load_mesh(path, scale)
     start = time.perf_counter()
     hulls = decompose(mesh, params)

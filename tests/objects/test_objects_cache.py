@@ -120,11 +120,12 @@ while not os.path.exists(sys.argv[4]):  # start building at the same moment as t
     time.sleep(0.005)
 root, cache = sys.argv[1], sys.argv[2]
 asset = load_object("bigbird/mug", bigbird_root=root, cache_dir=cache, coacd_params=params)
-print(json.dumps({"hulls": len(asset.hulls), "sum": float(sum(v.sum() for v, _ in asset.hulls))}))
+print(json.dumps({"hulls": len(asset.hulls), "sum": float(sum(v.sum() for v, _ in asset.hulls)),
+                  "cache": asset.provenance["cache"]}))
 """
 
 
-def test_two_processes_building_at_once_both_end_with_a_good_cache(
+def test_two_processes_building_at_once_build_it_once_and_both_end_with_a_good_cache(
     root: Path, tmp_path: Path, cheap
 ) -> None:
     cache = tmp_path / "cache"
@@ -149,6 +150,8 @@ def test_two_processes_building_at_once_both_end_with_a_good_cache(
     for proc, (_, err) in zip(procs, outs, strict=True):
         assert proc.returncode == 0, err
     results = [json.loads(out.strip().splitlines()[-1]) for out, _ in outs]
+    # one process built the entry under the lock; the other waited for it and read it
+    assert sorted(r.pop("cache") for r in results) == ["hit", "miss"]
     assert results[0] == results[1]
     (entry,) = _entries(cache)  # one entry, no temporary files left behind
     assert not list((cache / "objects").glob(".*"))
