@@ -371,7 +371,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             size = mujoco.mj_stateSize(scene.model, mujoco.mjtState.mjSTATE_INTEGRATION)
             buf = np.empty(size)
             mujoco.mj_getState(scene.model, scene.data, buf, mujoco.mjtState.mjSTATE_INTEGRATION)
-            state["episode"] = {"info": self._episode, "state": buf}
+            state["episode"] = {
+                "info": self._episode,
+                "state": buf,
+                "initial_obs": self._initial_obs,
+            }
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -388,3 +392,4 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             )
             mujoco.mj_forward(scene.model, scene.data)
             self._scene, self._episode, self._needs_reset = scene, episode["info"], False
+            self._initial_obs = episode.get("initial_obs")

@@ -198,3 +198,17 @@ def test_final_observation_initial_skips_the_render_and_changes_nothing_else() -
         initial.close()
     with pytest.raises(ConfigError, match=r"final_observation 'last' unsupported; valid: "):
         GraspTypeEnv(object_ids=FAST_OBJECTS[:1], final_observation="last")
+
+
+def test_final_observation_initial_survives_pickling_mid_episode() -> None:
+    e = gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], final_observation="initial")
+    try:
+        obs0, info = e.reset(seed=2, options={"pose": upright_pose(e, FAST_OBJECTS[0])})
+        clone = pickle.loads(pickle.dumps(e.unwrapped))
+        try:
+            obs1, *_ = clone.step(power_side_action(e, info))
+            assert np.array_equal(obs1["depth"], obs0["depth"])
+        finally:
+            clone.close()
+    finally:
+        e.close()
