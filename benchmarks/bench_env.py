@@ -137,8 +137,15 @@ def bench(
     repeats: int,
     trial: TrialConfig,
     final_observation: str = "render",
+    physics: Any = "v0",
 ) -> dict[str, Any]:
-    env = gym.make(env_id, object_ids=[object_id], trial=trial, final_observation=final_observation)
+    env = gym.make(
+        env_id,
+        object_ids=[object_id],
+        trial=trial,
+        final_observation=final_observation,
+        physics=physics,
+    )
     try:
         run_block(env, object_id, 1, seed=999)  # warm-up: compile, GL context, caches
         blocks = [run_block(env, object_id, trials, seed=100 * r) for r in range(repeats)]
@@ -193,6 +200,13 @@ def main() -> None:
         "--objects", default=None, help="comma-separated object ids (default: all three)"
     )
     parser.add_argument(
+        "--physics",
+        default=None,
+        help="what-if: PhysicsProtocol fields as JSON (default: v0), e.g. "
+        '\'{"name": "dt4", "timestep": 0.004, "object_solref": [0.008, 1.0]}\' '
+        "(pair it with --trial '{\"substeps\": 5}' to keep the 20 ms control period)",
+    )
+    parser.add_argument(
         "--final-observation",
         default="render",
         choices=["render", "initial"],
@@ -206,7 +220,15 @@ def main() -> None:
     if args.objects:
         objects = [o.strip() for o in args.objects.split(",") if o.strip()]
     rows = [
-        bench(env_id, oid, args.trials, args.repeats, trial, args.final_observation)
+        bench(
+            env_id,
+            oid,
+            args.trials,
+            args.repeats,
+            trial,
+            args.final_observation,
+            json.loads(args.physics) if args.physics else "v0",
+        )
         for env_id in ("GraspType-v0", "GraspTypeFloating-v0")
         for oid in objects
     ]
@@ -216,6 +238,7 @@ def main() -> None:
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average "
         f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; best of {args.repeats} x {args.trials} "
         f"trials, one process, one thread; final_observation={args.final_observation!r}; "
+        f"physics {args.physics or 'v0'}; "
         f"{trial}\n"
     )
     print(
