@@ -31,6 +31,7 @@ _ENVS: dict[str, gym.Env] = {}
 _PLANNERS: dict[str, Any] = {}
 _OBSERVATIONS: dict[tuple[str, str, int], tuple[dict[str, np.ndarray], dict[str, Any]]] = {}
 _MAX_OBSERVATIONS = 8
+_CHECKED: set[tuple[int, str]] = set()
 
 
 def _env_kwargs(protocol: BenchmarkProtocol) -> dict[str, Any]:
@@ -60,6 +61,22 @@ def _get_env(protocol: BenchmarkProtocol, object_id: str) -> gym.Env:
         )
         _ENVS[key] = env
     return env
+
+
+def env_execution_protocol(protocol: BenchmarkProtocol) -> dict[str, Any]:
+    """The execution settings of the env a protocol's trials run in (no spawn region)."""
+    from grasp_type_bench.learning.collection_worker import execution_protocol
+
+    return execution_protocol({**_env_kwargs(protocol), "arm": protocol.env_id == "GraspType-v0"})
+
+
+def _check_planner_env(planner: Any, protocol: BenchmarkProtocol) -> None:
+    """Call the planner's optional ``check_env_protocol`` hook, once per planner and protocol."""
+    check = getattr(planner, "check_env_protocol", None)
+    key = (id(planner), protocol.hash())
+    if callable(check) and key not in _CHECKED:
+        check(env_execution_protocol(protocol))
+        _CHECKED.add(key)
 
 
 def _get_planner(name: str, kwargs: Mapping[str, Any]) -> Any:
@@ -103,6 +120,7 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     env = _get_env(protocol, object_id)
     obs, _info = _observe(env, str(task["protocol_hash"]), object_id, int(task["pose_seed"]))
     planner = _get_planner(str(task["planner"]), task.get("planner_kwargs") or {})
+    _check_planner_env(planner, protocol)
     planner.reset(seed=int(task["planner_seed"]))
     record: dict[str, Any] = {
         "schema_version": RECORD_SCHEMA_VERSION,

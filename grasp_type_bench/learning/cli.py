@@ -6,6 +6,7 @@ Heavy modules are imported inside the handlers so ``grasp-type-bench --help`` st
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from typing import Any
 
 __all__ = ["register"]
@@ -152,6 +153,23 @@ def _add_train(subparsers: Any) -> None:
     p.set_defaults(func=_train)
 
 
+def _execution_protocol_of(data: str) -> dict[str, Any] | None:
+    """The execution part of a collection directory's data protocol (None: no manifest)."""
+    import json
+    from pathlib import Path
+
+    from grasp_type_bench.learning.collection_store import MANIFEST_NAME
+
+    manifest = Path(data) / MANIFEST_NAME
+    if not manifest.is_file():
+        return None
+    protocol = dict(json.loads(manifest.read_text(encoding="utf-8")).get("protocol") or {})
+    if not protocol:
+        return None
+    protocol.pop("spawn_region", None)
+    return protocol
+
+
 def _train(args: argparse.Namespace) -> int:
     from grasp_type_bench.learning.dataset import compose_training_set, load_dataset
     from grasp_type_bench.learning.evaluation import evaluate_classifiers, format_evaluation
@@ -162,6 +180,11 @@ def _train(args: argparse.Namespace) -> int:
     config = GraspModelConfig(k=args.k, prior_on=args.prior_on, seed=args.seed)
     dataset = load_dataset(args.data)
     models = train_models(dataset, config)
+    executed_under = _execution_protocol_of(args.data)
+    if executed_under is not None:  # the planners check it against the env they plan in
+        models = dataclasses.replace(
+            models, metadata={**models.metadata, "execution_protocol": executed_under}
+        )
     training_set = compose_training_set(
         dataset, k=config.k, failure_ratio=config.failure_ratio, seed=config.seed
     )

@@ -31,8 +31,10 @@ __all__ = [
     "close_worker",
     "data_protocol",
     "data_protocol_hash",
+    "execution_protocol",
     "init_worker",
     "jsonable",
+    "protocol_differences",
     "run_trial",
     "trial_seed",
 ]
@@ -116,6 +118,32 @@ def data_protocol(env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]
         "spawn_region": spawn_region(kw.get("spawn_region", "test")).to_list(),
         "arm": arm,
     }
+
+
+def execution_protocol(env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """:func:`data_protocol` without the spawn region: how a grasp is executed and judged.
+
+    Collection (``spawn_region="train"``) and the benchmark (``"test"``) differ in the region by
+    design, so a model is checked against the env it plans in on this part only (env id and arm,
+    physics, camera, trial settings).
+    """
+    out = data_protocol(env_kwargs)
+    out.pop("spawn_region")
+    return out
+
+
+def protocol_differences(
+    trained: Mapping[str, Any], current: Mapping[str, Any], prefix: str = ""
+) -> list[str]:
+    """Dotted paths of the settings that differ between two protocol dicts (nested dicts)."""
+    out: list[str] = []
+    for key in sorted(set(trained) | set(current)):
+        a, b = trained.get(key), current.get(key)
+        if isinstance(a, Mapping) and isinstance(b, Mapping):
+            out += protocol_differences(a, b, f"{prefix}{key}.")
+        elif a != b:
+            out.append(f"{prefix}{key}")
+    return out
 
 
 def data_protocol_hash(env_kwargs: Mapping[str, Any] | None = None) -> str:

@@ -18,6 +18,7 @@ import numpy as np
 
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
+from grasp_type_bench.learning.errors import ProtocolMismatchError
 from grasp_type_bench.learning.inference import InferenceConfig, InferenceResult, infer_grasp
 from grasp_type_bench.learning.serialization import load_models
 from grasp_type_bench.learning.training import TrainedModels
@@ -66,9 +67,11 @@ class _LearnedPlanner:
         max_iterations: int = 200,
         heuristic: Mapping[str, Any] | None = None,
         seed: int | None = None,
+        check_protocol: bool = True,
     ) -> None:
         path = Path(model_path) if model_path is not None else default_model_path()
         self.model_path = path
+        self.check_protocol = bool(check_protocol)
         self.models: TrainedModels = load_models(path, expected_protocol_hash=protocol_hash)
         if self.models.pca is None:
             raise ConfigError(
@@ -84,6 +87,35 @@ class _LearnedPlanner:
     def reset(self, seed: int | None = None) -> None:
         """Re-seed the heuristic initialiser (inference itself is deterministic)."""
         self._heuristic.reset(seed)
+
+    def check_env_protocol(self, protocol: Mapping[str, Any]) -> None:
+        """Refuse an env whose execution settings differ from the training data's.
+
+        ``protocol`` is the env's
+        :func:`~grasp_type_bench.learning.collection_worker.execution_protocol` (env id and arm,
+        physics, camera, trial settings); the benchmark runner passes it before the first plan.
+        The model records the same dict of its collection (``train`` writes it). A model without
+        that record, or a planner made with ``check_protocol=False``, is not checked.
+
+        Raises:
+            ProtocolMismatchError: The settings differ; the message names every differing one.
+        """
+        trained = self.models.metadata.get("execution_protocol")
+        if not self.check_protocol or not isinstance(trained, Mapping):
+            return
+        from grasp_type_bench.learning.collection_worker import protocol_differences
+
+        differ = protocol_differences(trained, protocol)
+        if differ:
+            shown = ", ".join(differ[:8]) + (
+                f" and {len(differ) - 8} more" if len(differ) > 8 else ""
+            )
+            raise ProtocolMismatchError(
+                f"planner {self.name!r}: model {self.model_path} was trained on data collected "
+                f"under other env settings than the env it is asked to plan in ({shown} differ). "
+                "Collect and train under these settings (`grasp-type-bench collect`, `train`), "
+                "or pass check_protocol=False to use the model anyway."
+            )
 
     def _perceive(
         self, observation: Mapping[str, np.ndarray]
@@ -152,6 +184,8 @@ class TypeAwarePlanner(_LearnedPlanner):
         heuristic: Options of the heuristic initialiser (``HeuristicConfig`` fields); default
             ``{"plan_noise": False}``.
         seed: Seed of the heuristic initialiser (only matters with ``plan_noise``).
+        check_protocol: Let :meth:`check_env_protocol` refuse an env whose execution settings
+            differ from those the training data was collected under (default True).
 
     Raises:
         ModelNotFoundError: No model file. ModelFileError / ProtocolMismatchError: unusable model.
@@ -197,8 +231,8 @@ class TypeFreePlanner(_LearnedPlanner):
     executes it (paper Sec. V-B). The initial grasp is the heuristic's grasp of ``init_type``.
 
     Args:
-        model_path, protocol_hash, prior_weight, max_iterations, heuristic, seed: As for
-            :class:`TypeAwarePlanner`.
+        model_path, protocol_hash, prior_weight, max_iterations, heuristic, seed,
+            check_protocol: As for :class:`TypeAwarePlanner`.
         default_type: Type executed when ``plan`` is given none.
         init_type: Type whose heuristic grasp (standoff) initialises inference.
     """
@@ -216,6 +250,7 @@ class TypeFreePlanner(_LearnedPlanner):
         seed: int | None = None,
         default_type: str = "precision",
         init_type: str = "precision",
+        check_protocol: bool = True,
     ) -> None:
         super().__init__(
             model_path=model_path,
@@ -224,6 +259,7 @@ class TypeFreePlanner(_LearnedPlanner):
             max_iterations=max_iterations,
             heuristic=heuristic,
             seed=seed,
+            check_protocol=check_protocol,
         )
         self.default_type = parse_grasp_type(default_type)
         self.init_type = parse_grasp_type(init_type)

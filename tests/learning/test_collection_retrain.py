@@ -30,7 +30,10 @@ from grasp_type_bench.learning.collection import (  # noqa: E402
     CollectionConfig,
     collect,
 )
-from grasp_type_bench.learning.collection_worker import data_protocol_hash  # noqa: E402
+from grasp_type_bench.learning.collection_worker import (  # noqa: E402
+    data_protocol_hash,
+    execution_protocol,
+)
 from grasp_type_bench.learning.dataset import load_dataset  # noqa: E402
 from grasp_type_bench.learning.serialization import load_models  # noqa: E402
 from grasp_type_bench.objects import object_set  # noqa: E402
@@ -81,6 +84,8 @@ def test_train_cli_on_the_collected_set_then_plan_in_the_env(
         model, expected_protocol_hash=data_protocol_hash({"spawn_region": "train"})
     )
     assert models.pca is not None and models.metadata["n_train"] == 18
+    # train recorded how the data was executed, for the planners' env check
+    assert models.metadata["execution_protocol"] == execution_protocol({"spawn_region": "train"})
 
     env = gym.make("GraspType-v0", object_ids=["builtin/box_cracker"], spawn_region="train")
     try:
