@@ -41,7 +41,6 @@ The output is ``json.dumps(record, indent=1)`` plus a newline, the bundled recor
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import platform
 import shlex
@@ -58,11 +57,13 @@ from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.learning.collection_store import (
     MANIFEST_NAME,
     MANIFEST_SCHEMA,
+    read_manifest,
     stored_trials,
 )
 from grasp_type_bench.learning.dataset import GraspDataset, load_dataset
 from grasp_type_bench.learning.errors import LearningError
 from grasp_type_bench.learning.serialization import load_models
+from grasp_type_bench.objects.cache import file_sha256
 
 #: Distributions whose versions the record lists (plus ``python``).
 VERSION_PACKAGES: tuple[str, ...] = ("grasp_type_bench", "mujoco", "numpy", "scikit-learn", "scipy")
@@ -73,17 +74,17 @@ class RecordError(Exception):
 
 
 # ------------------------------------------------------------------------------------ inputs
-def read_manifest(collection: Path) -> dict[str, Any]:
+def checked_manifest(collection: Path) -> dict[str, Any]:
     """The collection manifest of ``collection``."""
     if not collection.is_dir():
         raise RecordError(f"collection directory {collection} does not exist")
     path = collection / MANIFEST_NAME
-    if not path.is_file():
-        raise RecordError(f"{collection} is not a collection directory (no {MANIFEST_NAME})")
     try:
-        manifest: dict[str, Any] = json.loads(path.read_text())
+        manifest = read_manifest(collection)
     except json.JSONDecodeError as exc:
         raise RecordError(f"{path} is not valid JSON: {exc}") from None
+    if manifest is None:
+        raise RecordError(f"{collection} is not a collection directory (no {MANIFEST_NAME})")
     if manifest.get("schema") != MANIFEST_SCHEMA:
         raise RecordError(
             f"{path} is not a collection manifest (schema {manifest.get('schema')!r}, "
@@ -97,15 +98,6 @@ def read_manifest(collection: Path) -> dict[str, Any]:
     if missing:
         raise RecordError(f"{path} lacks the manifest entries {', '.join(missing)}")
     return manifest
-
-
-def file_sha256(path: Path) -> str:
-    """SHA-256 (hex) of the bytes of ``path``."""
-    digest = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def read_train_log(path: Path) -> list[str]:
@@ -266,7 +258,7 @@ def build_record(
     successes: int | None = None,
 ) -> dict[str, Any]:
     """The model record (key order as in the bundled ``.json`` files)."""
-    manifest = read_manifest(collection)
+    manifest = checked_manifest(collection)
     phash = str(manifest["protocol_hash"])
     try:
         dataset = load_dataset(collection)

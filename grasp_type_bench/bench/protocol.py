@@ -260,7 +260,8 @@ class BenchmarkProtocol:
 
 def _complete(field: str, value: Mapping[str, Any] | None) -> dict[str, Any]:
     """The full settings dict of ``trial`` or ``camera`` (validated; defaults filled in)."""
-    from grasp_type_bench.configs import coerce_config  # the sim stage: imported on first use
+    # the sim stage's config classes (imported here, when the registered protocols are built)
+    from grasp_type_bench.configs import coerce_config
     from grasp_type_bench.sim.camera_config import CameraConfig
     from grasp_type_bench.sim.executor import TrialConfig
 

@@ -32,6 +32,7 @@ _PLANNERS: dict[str, Any] = {}
 _OBSERVATIONS: dict[tuple[str, str, int], tuple[dict[str, np.ndarray], dict[str, Any]]] = {}
 _MAX_OBSERVATIONS = 8
 _CHECKED: set[tuple[int, str]] = set()
+_PROTOCOLS: dict[str, BenchmarkProtocol] = {}
 
 
 def _env_kwargs(protocol: BenchmarkProtocol) -> dict[str, Any]:
@@ -70,10 +71,21 @@ def env_execution_protocol(protocol: BenchmarkProtocol) -> dict[str, Any]:
     return execution_protocol({**_env_kwargs(protocol), "arm": protocol.env_id == "GraspType-v0"})
 
 
-def _check_planner_env(planner: Any, protocol: BenchmarkProtocol) -> None:
+def _protocol(task: Mapping[str, Any]) -> BenchmarkProtocol:
+    """The task's protocol, parsed once per protocol hash (parsing validates every field)."""
+    key = str(task["protocol_hash"])
+    protocol = _PROTOCOLS.get(key)
+    if protocol is None:
+        protocol = _PROTOCOLS[key] = BenchmarkProtocol.from_dict(task["protocol"])
+    return protocol
+
+
+def _check_planner_env(
+    planner: Any, protocol: BenchmarkProtocol, protocol_hash: str | None = None
+) -> None:
     """Call the planner's optional ``check_env_protocol`` hook, once per planner and protocol."""
     check = getattr(planner, "check_env_protocol", None)
-    key = (id(planner), protocol.hash())
+    key = (id(planner), protocol_hash or protocol.hash())
     if callable(check) and key not in _CHECKED:
         check(env_execution_protocol(protocol))
         _CHECKED.add(key)
@@ -114,13 +126,13 @@ def _asset_hashes(env: gym.Env, object_id: str) -> dict[str, str]:
 def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one task (see :func:`grasp_type_bench.bench.runner.make_task`); returns a record dict."""
     start = time.perf_counter()
-    protocol = BenchmarkProtocol.from_dict(task["protocol"])
+    protocol = _protocol(task)
     object_id = str(task["object_id"])
     requested = parse_grasp_type(task["requested_type"])
     env = _get_env(protocol, object_id)
     obs, _info = _observe(env, str(task["protocol_hash"]), object_id, int(task["pose_seed"]))
     planner = _get_planner(str(task["planner"]), task.get("planner_kwargs") or {})
-    _check_planner_env(planner, protocol)
+    _check_planner_env(planner, protocol, str(task["protocol_hash"]))
     planner.reset(seed=int(task["planner_seed"]))
     record: dict[str, Any] = {
         "schema_version": RECORD_SCHEMA_VERSION,

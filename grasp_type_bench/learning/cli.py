@@ -155,19 +155,13 @@ def _add_train(subparsers: Any) -> None:
 
 def _execution_protocol_of(data: str) -> dict[str, Any] | None:
     """The execution part of a collection directory's data protocol (None: no manifest)."""
-    import json
-    from pathlib import Path
+    from grasp_type_bench.learning.collection_store import read_manifest
+    from grasp_type_bench.learning.collection_worker import without_spawn_region
 
-    from grasp_type_bench.learning.collection_store import MANIFEST_NAME
-
-    manifest = Path(data) / MANIFEST_NAME
-    if not manifest.is_file():
+    manifest = read_manifest(data)
+    if not manifest or not manifest.get("protocol"):
         return None
-    protocol = dict(json.loads(manifest.read_text(encoding="utf-8")).get("protocol") or {})
-    if not protocol:
-        return None
-    protocol.pop("spawn_region", None)
-    return protocol
+    return without_spawn_region(manifest["protocol"])
 
 
 def _train(args: argparse.Namespace) -> int:

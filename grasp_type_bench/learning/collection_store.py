@@ -25,6 +25,7 @@ __all__ = [
     "UNPLANNED_SCHEMA",
     "UNPLANNED_SCHEMA_VERSION",
     "check_manifest",
+    "read_manifest",
     "stored_trials",
     "write_rows",
 ]
@@ -47,6 +48,15 @@ def _atomic_savez(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
 def _next_shard(directory: Path) -> int:
     names = [p.name for p in directory.glob("shard-*.npz") if not p.name.endswith(".tmp.npz")]
     return 1 + max((int(n[6:12]) for n in names), default=-1)
+
+
+def read_manifest(out_dir: str | Path) -> dict[str, Any] | None:
+    """The manifest of a collection directory, or None when it has none."""
+    path = Path(out_dir) / MANIFEST_NAME
+    if not path.is_file():
+        return None
+    manifest: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+    return manifest
 
 
 def check_manifest(out_dir: Path, manifest: dict[str, Any]) -> None:

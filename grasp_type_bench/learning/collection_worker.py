@@ -37,6 +37,7 @@ __all__ = [
     "protocol_differences",
     "run_trial",
     "trial_seed",
+    "without_spawn_region",
 ]
 
 #: Gymnasium id the collector runs.
@@ -127,9 +128,12 @@ def execution_protocol(env_kwargs: Mapping[str, Any] | None = None) -> dict[str,
     design, so a model is checked against the env it plans in on this part only (env id and arm,
     physics, camera, trial settings).
     """
-    out = data_protocol(env_kwargs)
-    out.pop("spawn_region")
-    return out
+    return without_spawn_region(data_protocol(env_kwargs))
+
+
+def without_spawn_region(protocol: Mapping[str, Any]) -> dict[str, Any]:
+    """A :func:`data_protocol` dict (e.g. a collection manifest's) reduced to its execution part."""
+    return {k: v for k, v in protocol.items() if k != "spawn_region"}
 
 
 def protocol_differences(

@@ -31,6 +31,7 @@ __all__ = [
     "arrays_sha256",
     "cache_key",
     "entry_lock",
+    "file_sha256",
     "read_entry",
     "write_entry",
 ]
@@ -43,6 +44,15 @@ def cache_key(payload: Mapping[str, Any]) -> str:
     """Hex SHA-256 of the canonical JSON of ``payload`` (sorted keys, no whitespace)."""
     text = json.dumps({"schema": CACHE_SCHEMA, **payload}, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """Hex SHA-256 of a file's bytes (read in 1 MiB blocks)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def arrays_sha256(arrays: Mapping[str, np.ndarray]) -> str:

@@ -17,7 +17,6 @@ from its ``.part`` file with an HTTP range request. Nothing prompts.
 
 from __future__ import annotations
 
-import hashlib
 import http.client
 import json
 import os
@@ -31,6 +30,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from grasp_type_bench.objects.cache import file_sha256
 from grasp_type_bench.objects.catalog import OBJECT_SETS, catalog, suggest
 from grasp_type_bench.objects.errors import DownloadError, UnknownObjectError
 
@@ -142,14 +142,6 @@ def _stream(url: str, part: Path, timeout: float) -> bool:
     return resumed
 
 
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def _unpack(archive: Path, object_id: str, dest: Path) -> None:
     """Extract into a temporary folder, check the layout, then move each subfolder into place."""
     with tempfile.TemporaryDirectory(dir=dest, prefix=".unpack-") as tmp:
@@ -198,7 +190,7 @@ def _one(
     rel = _KINDS[kind][0].format(id=object_id)
     part = dest / ".downloads" / (Path(rel).name + ".part")
     resumed = _stream(f"{base}/{rel}", part, timeout)
-    digest = _sha256(part)
+    digest = file_sha256(part)
     if expected is not None and digest != expected:
         part.unlink()
         raise DownloadError(

@@ -9,13 +9,13 @@ gives an explicit scale).
 
 from __future__ import annotations
 
-import hashlib
 import os
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from grasp_type_bench.objects.cache import file_sha256  # re-exported: the one file hash
 from grasp_type_bench.objects.errors import MeshError
 
 __all__ = ["MAX_OBJECT_SIZE", "MIN_OBJECT_VOLUME", "file_sha256", "load_mesh", "validate_mesh"]
@@ -24,15 +24,6 @@ __all__ = ["MAX_OBJECT_SIZE", "MIN_OBJECT_VOLUME", "file_sha256", "load_mesh", "
 MAX_OBJECT_SIZE = 1.0
 #: Smallest enclosed volume accepted [m^3] (1 cm^3): below it the mesh is flat or degenerate.
 MIN_OBJECT_VOLUME = 1e-6
-
-
-def file_sha256(path: str | os.PathLike[str]) -> str:
-    """Hex SHA-256 of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def validate_mesh(mesh: trimesh.Trimesh, source: str, scale_given: bool = False) -> None:
