@@ -6,8 +6,7 @@ worker) does not load scipy and matplotlib until a report needs them.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from grasp_type_bench._lazy import lazy_exports
 
 _EXPORTS: dict[str, str] = {
     "BenchmarkProtocol": "protocol",
@@ -44,14 +43,4 @@ _EXPORTS: dict[str, str] = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

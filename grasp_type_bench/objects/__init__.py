@@ -11,10 +11,11 @@ trimesh, mujoco and CoACD until an object is needed.
 
 from __future__ import annotations
 
-import importlib
 import sys
 import types
 from typing import TYPE_CHECKING, Any
+
+from grasp_type_bench._lazy import lazy_exports
 
 if TYPE_CHECKING:
     from grasp_type_bench.objects.asset import COLLISION_GROUP, VISUAL_GROUP, ObjectAsset
@@ -85,17 +86,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 
 
 class _ObjectsPackage(types.ModuleType):
