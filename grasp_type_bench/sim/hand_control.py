@@ -113,10 +113,11 @@ class FingerCloser:
         self._upper = limits[self._joints, 1]
         self._targets = np.array(start_targets, dtype=np.float64)
         self._config = config
-        self._stopped = np.zeros(4, dtype=bool)
+        # (4, n) membership of the closing joints in the fingers, for one vectorised stall test
+        self._member = self._finger[None, :] == np.arange(4)[:, None]
         self._stall_count = np.zeros(4, dtype=int)
-        for finger in range(4):  # fingers with no closing joint are stopped from the start
-            self._stopped[finger] = not np.any(self._finger == finger)
+        # fingers with no closing joint are stopped from the start
+        self._stopped = ~self._member.any(axis=1)
 
     @property
     def done(self) -> bool:
@@ -146,13 +147,14 @@ class FingerCloser:
         new = np.where(moving, np.minimum(old + self._step, cap), old)
         self._targets[self._joints] = new
         stalled = (np.abs(qvel[self._joints]) < cfg.stall_speed) & (new >= cap - cfg.pin_tolerance)
-        for finger in np.flatnonzero(~self._stopped):
-            if bool(np.all(stalled[self._finger == finger])):
-                self._stall_count[finger] += 1
-            else:
-                self._stall_count[finger] = 0
-            if self._stall_count[finger] >= cfg.stall_steps:
-                self._stopped[finger] = True  # its targets stay: the finger keeps pushing
+        # a moving finger counts the control steps with all its closing joints stalled in a row
+        all_stalled = ~(self._member & ~stalled).any(axis=1)
+        running = ~self._stopped
+        self._stall_count = np.where(
+            running, np.where(all_stalled, self._stall_count + 1, 0), self._stall_count
+        )
+        # a stopped finger's targets stay: it keeps pushing
+        self._stopped |= running & (self._stall_count >= cfg.stall_steps)
         return self._targets
 
     def stiffen(self, qpos: np.ndarray) -> np.ndarray:

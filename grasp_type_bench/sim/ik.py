@@ -3,12 +3,17 @@ solver (``dm_control.utils.inverse_kinematics.qpos_from_site_pose``).
 
 The solver has no joint limits, so solutions are checked against the LBR4 limits, and each solve is
 seeded (the previous waypoint's solution, so the arm never flips branch between waypoints; then the
-home configuration as a restart). The solver works on a private copy of the robot-only model so
-it never touches the simulation's state.
+home configuration as a restart). The solver works on a private copy of the model, with contacts
+and constraints disabled, so it never touches the simulation's state and its
+``mj_fwdPosition`` calls compute kinematics only: with collisions left on they cost ~260 µs each
+on 019 pitcher's 32 hulls (the object sits at the origin in the solver's copy), more than half of
+the env's non-physics time per trial (``docs/performance.md``). The solutions are bit-identical:
+kinematics do not depend on the collision pipeline.
 """
 
 from __future__ import annotations
 
+import copy
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -68,7 +73,11 @@ class ArmIK:
         rot_tol: float = 0.02,
         max_steps: int = 100,
     ) -> None:
-        self._physics = dm_mujoco.Physics.from_model(dm_mujoco.wrapper.MjModel(model))
+        kinematic = copy.copy(model)  # MjModel.__copy__ is a deep copy
+        kinematic.opt.disableflags |= int(
+            mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+        )
+        self._physics = dm_mujoco.Physics.from_model(dm_mujoco.wrapper.MjModel(kinematic))
         self._qadr = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
         self._limits = C.arm_joint_limits()
         self._pos_tol, self._rot_tol, self._max_steps = pos_tol, rot_tol, max_steps
