@@ -137,7 +137,7 @@ def bench(
     repeats: int,
     trial: TrialConfig,
     final_observation: str = "render",
-    physics: Any = "v0",
+    physics: Any = "v1",
 ) -> dict[str, Any]:
     env = gym.make(
         env_id,
@@ -184,6 +184,13 @@ def profile(env_id: str, object_id: str, trials: int, trial: TrialConfig) -> str
     return out.getvalue()
 
 
+def _physics_arg(text: str | None) -> Any:
+    """--physics: None (the default), a protocol name, or JSON fields."""
+    if text is None:
+        return "v1"
+    return json.loads(text) if text.lstrip().startswith("{") else text
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--trials", type=int, default=10, help="trials per block")
@@ -202,9 +209,8 @@ def main() -> None:
     parser.add_argument(
         "--physics",
         default=None,
-        help="what-if: PhysicsProtocol fields as JSON (default: v0), e.g. "
-        '\'{"name": "dt4", "timestep": 0.004, "object_solref": [0.008, 1.0]}\' '
-        "(pair it with --trial '{\"substeps\": 5}' to keep the 20 ms control period)",
+        help="physics protocol: a name (v1, the default, or v0) or, for a what-if, "
+        'PhysicsProtocol fields as JSON, e.g. \'{"name": "dt1", "timestep": 0.001}\'',
     )
     parser.add_argument(
         "--final-observation",
@@ -227,7 +233,7 @@ def main() -> None:
             args.repeats,
             trial,
             args.final_observation,
-            json.loads(args.physics) if args.physics else "v0",
+            _physics_arg(args.physics),
         )
         for env_id in ("GraspType-v0", "GraspTypeFloating-v0")
         for oid in objects
@@ -238,7 +244,7 @@ def main() -> None:
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average "
         f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; best of {args.repeats} x {args.trials} "
         f"trials, one process, one thread; final_observation={args.final_observation!r}; "
-        f"physics {args.physics or 'v0'}; "
+        f"physics {args.physics or 'v1'}; "
         f"{trial}\n"
     )
     print(

@@ -1,9 +1,9 @@
 """The physics-protocol experiment: does a scripted power grasp hold a cylinder in the air?
 
-For each variant of :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` (the default ``v0`` and
-one-field changes of it) a 0.5 kg cylinder (radius 35 mm, half-height 10 cm) stands on the table;
+For each variant of :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` (the default ``v1``,
+one-field changes of it, and the earlier default ``v0``) a 0.5 kg cylinder (radius 35 mm, half-height 10 cm) stands on the table;
 the hand on the LBR4 arm runs a scripted power side grasp through the trial executor (approach,
-close, stiffen, lift 15 cm, hold 0.5 s), then holds it in the air for a further 2 s. Measured over
+close, stiffen, lift 15 cm, hold), then holds it in the air for a further 2 s. Measured over
 those 2 s: creep (object motion relative to the palm frame [mm]), the deepest hand-object
 penetration (every physics step [mm]) and the physics step cost [us]. A 1 kg variant shows the
 hand holds 1 kg. The issue's criterion for the chosen protocol: creep < 1 mm and penetration
@@ -35,7 +35,11 @@ import numpy as np  # noqa: E402
 from grasp_type_bench.grasp_types import GraspType  # noqa: E402
 from grasp_type_bench.sim import constants as C  # noqa: E402
 from grasp_type_bench.sim.executor import GraspExecutor  # noqa: E402
-from grasp_type_bench.sim.physics import DEFAULT_PHYSICS, PhysicsProtocol  # noqa: E402
+from grasp_type_bench.sim.physics import (  # noqa: E402
+    DEFAULT_PHYSICS,
+    PHYSICS_PROTOCOLS,
+    PhysicsProtocol,
+)
 from grasp_type_bench.sim.scene import build_model  # noqa: E402
 from grasp_type_bench.sim.scripted import calibration_cylinder, side_grasp_pose  # noqa: E402
 
@@ -47,19 +51,22 @@ PENETRATION_LIMIT = 1e-3  # [m]
 def variants() -> list[tuple[str, PhysicsProtocol, float]]:
     """(label, protocol, object mass [kg]) of every experiment row."""
     d = DEFAULT_PHYSICS
+    v0 = PHYSICS_PROTOCOLS["v0"]
 
-    def v(name: str, **changes: Any) -> PhysicsProtocol:
-        return dataclasses.replace(d, name=name, **changes)
+    def v(suffix: str, **changes: Any) -> PhysicsProtocol:
+        return dataclasses.replace(d, name=f"{d.name}-{suffix}", **changes)
 
     return [
-        ("v0 (default)", d, 0.5),
-        ("cone pyramidal", v("v0-pyramidal", cone="pyramidal"), 0.5),
-        ("impratio 1", v("v0-impratio1", impratio=1.0), 0.5),
-        ("noslip_iterations 5", v("v0-noslip5", noslip_iterations=5), 0.5),
-        ("object condim 3", v("v0-condim3", object_condim=3), 0.5),
-        ("object condim 6", v("v0-condim6", object_condim=6), 0.5),
-        ("object solref (0.02, 1)", v("v0-solref-default", object_solref=(0.02, 1.0)), 0.5),
-        ("v0, 1 kg cylinder", d, 1.0),
+        (f"{d.name} (default)", d, 0.5),
+        ("cone pyramidal", v("pyramidal", cone="pyramidal"), 0.5),
+        ("impratio 1", v("impratio1", impratio=1.0), 0.5),
+        ("noslip_iterations 5", v("noslip5", noslip_iterations=5), 0.5),
+        ("object condim 3", v("condim3", object_condim=3), 0.5),
+        ("object condim 6", v("condim6", object_condim=6), 0.5),
+        ("object solref (0.02, 1)", v("solref-default", object_solref=(0.02, 1.0)), 0.5),
+        (f"{d.name}, 1 kg cylinder", d, 1.0),
+        ("v0 (2 ms step, the earlier default)", v0, 0.5),
+        ("v0, 1 kg cylinder", v0, 1.0),
     ]
 
 
@@ -83,11 +90,11 @@ def run_trial(physics: PhysicsProtocol, mass: float, arm: bool = True) -> dict[s
     data = mujoco.MjData(model)
     executor = GraspExecutor(model, arm=arm)
     # scripted.settled_primitive_scene's setup, with the protocol under test: upright cylinder at
-    # (0.6, 0), robot parked, hand open, 200 settling steps
+    # (0.6, 0), robot parked, hand open, settled 0.4 s
     data.joint(C.OBJECT_JOINT).qpos = [0.6, 0.0, C.TABLE_TOP_Z + obj.half_height + 1e-3, 1, 0, 0, 0]
     executor.driver.park(data)
     executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
-    mujoco.mj_step(model, data, nstep=200)
+    mujoco.mj_step(model, data, nstep=round(0.4 / model.opt.timestep))
     center = data.body(C.OBJECT_BODY).xpos.copy()
     pose, preshape = side_grasp_pose(center, radius=obj.size[0], gap=0.01)
     start = time.perf_counter()
@@ -142,7 +149,7 @@ def main() -> None:
     args = parser.parse_args()
     rows: list[dict[str, Any]] = []
     plan = [(label, p, m, True) for label, p, m in variants()]
-    plan.append(("v0, floating hand", DEFAULT_PHYSICS, 0.5, False))
+    plan.append((f"{DEFAULT_PHYSICS.name}, floating hand", DEFAULT_PHYSICS, 0.5, False))
     for label, physics, mass, arm in plan:
         runs = [run_trial(physics, mass, arm) for _ in range(max(1, args.repeats))]
         row = dict(runs[0])

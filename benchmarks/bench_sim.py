@@ -4,7 +4,7 @@ Scenes: the hand on the LBR4 arm (and the floating hand) with one object on the 
 primitive cylinder of the physics experiment (one geom) or the CoACD-decomposed YCB 006 mustard
 bottle (needs ``GRASP_TYPE_BENCH_YCB``; decomposed on first use and cached).
 
-* free motion: the arm sways around its home pose (targets updated every 10 steps) with the object
+* free motion: the arm sways around its home pose (targets updated once per control period) with the object
   resting on the table, no robot contact;
 * grasping: after a scripted power side grasp has lifted the object 15 cm (trial executor), the
   hand holds it in the air;
@@ -40,12 +40,13 @@ from grasp_type_bench.grasp_types import GraspType  # noqa: E402
 from grasp_type_bench.sim import constants as C  # noqa: E402
 from grasp_type_bench.sim.camera import DepthCamera  # noqa: E402
 from grasp_type_bench.sim.camera_config import CameraConfig  # noqa: E402
-from grasp_type_bench.sim.executor import GraspExecutor  # noqa: E402
+from grasp_type_bench.sim.executor import GraspExecutor, TrialConfig  # noqa: E402
+from grasp_type_bench.sim.physics import DEFAULT_PHYSICS  # noqa: E402
 from grasp_type_bench.sim.primitives import PrimitiveObject  # noqa: E402
 from grasp_type_bench.sim.scene import build_model  # noqa: E402
 from grasp_type_bench.sim.scripted import side_grasp_pose  # noqa: E402
 
-CHUNK = 10  # physics steps per control update, as in the trial executor
+CHUNK = TrialConfig().substeps(DEFAULT_PHYSICS.timestep)  # steps per control update, as in a trial
 
 
 def _objects() -> list[tuple[str, Any]]:
@@ -77,7 +78,7 @@ def _setup(obj: Any, arm: bool) -> tuple[mujoco.MjModel, mujoco.MjData, GraspExe
     data.joint(C.OBJECT_JOINT).qpos = [0.6, 0.0, C.TABLE_TOP_Z + rest + 1e-3, 1, 0, 0, 0]
     executor.driver.park(data)
     executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
-    mujoco.mj_step(model, data, nstep=200)
+    mujoco.mj_step(model, data, nstep=round(0.4 / model.opt.timestep))
     return model, data, executor
 
 

@@ -130,7 +130,7 @@ class BenchmarkProtocol:
         trials_per_cell: Trials per (planner, type, object, pose) (paper: 1).
         base_seed: Root of every pose and planner seed.
         physics_protocol: Name of the simulator's physics protocol as the env accepts it
-            (``grasp_type_bench.sim.physics.physics_protocol("v0")``; its name is bumped with
+            (``grasp_type_bench.sim.physics.physics_protocol("v1")``; its name is bumped with
             any change), or its hash. A ``PhysicsProtocol`` (anything with ``.hash()``) is
             accepted and stored as its hash string. Records also carry the hash in provenance.
         env_id: Gymnasium id of the env the trials run in.
@@ -151,7 +151,7 @@ class BenchmarkProtocol:
     grasp_types: tuple[str, ...] = ("precision", "power")
     trials_per_cell: int = 1
     base_seed: int = 0
-    physics_protocol: str = "v0"
+    physics_protocol: str = "v1"
     env_id: str = "GraspType-v0"
     spawn_region: SpawnRegion = dataclasses.field(default_factory=SpawnRegion)
     trial: Mapping[str, Any] | None = None
@@ -309,17 +309,17 @@ def get_protocol(name: str) -> BenchmarkProtocol:
 #: The paper's real-robot study (Sec. IV-B): 8 objects × 5 poses × {precision, power}, one trial
 #: per cell, every planner on the same poses (3 planners × 2 types × 40 = 240 trials).
 PAPER = register_protocol(
-    BenchmarkProtocol(name="paper", version=2, object_set="paper", base_seed=2019)
+    BenchmarkProtocol(name="paper", version=3, object_set="paper", base_seed=2019)
 )
 #: The same on the built-in stand-ins of the paper objects (no dataset needed).
 PAPER_BUILTIN = register_protocol(
-    BenchmarkProtocol(name="paper-builtin", version=2, object_set="builtin-paper", base_seed=2019)
+    BenchmarkProtocol(name="paper-builtin", version=3, object_set="builtin-paper", base_seed=2019)
 )
 #: Two objects × one pose: for tests and smoke runs.
 SMOKE = register_protocol(
     BenchmarkProtocol(
         name="smoke",
-        version=2,
+        version=3,
         object_ids=("builtin/mustard_bottle", "builtin/chips_can"),
         poses_per_object=1,
         base_seed=7,

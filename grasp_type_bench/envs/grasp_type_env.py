@@ -91,7 +91,8 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         object_ids: Explicit object ids (overrides ``object_set``).
         spawn_region: ``"test"`` (0.4 x 0.4 m), ``"train"`` or ``[[x0, x1], [y0, y1]]`` [m].
         camera: Dict of :class:`~grasp_type_bench.sim.camera_config.CameraConfig` fields.
-        physics: ``"v0"`` or a dict of
+        physics: A named physics protocol (``"v1"``, the default, or ``"v0"``; see
+            :data:`~grasp_type_bench.sim.physics.PHYSICS_PROTOCOLS`) or a dict of
             :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` fields.
         trial: Dict of :class:`~grasp_type_bench.sim.executor.TrialConfig` fields.
         render_mode: None, ``"rgb_array"`` or ``"depth_array"`` (both from the depth camera's view).
@@ -103,7 +104,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             ``reset`` returned (copied), saving one render per trial for callers that never
             read the terminal observation (the benchmark runner and the data collector).
 
-    Version history: v0 (2026-12): first release.
+    Version history: v0 (2026-12): first release. Before the first tagged release its default
+    physics protocol moved from ``"v0"`` (2 ms step) to ``"v1"`` (4 ms step; 2026-12-13); every
+    result records the protocol's hash, and ``physics="v0"`` reproduces the earlier trials.
     """
 
     metadata = {  # noqa: RUF012 (Gymnasium's own convention)
@@ -117,7 +120,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         object_ids: Sequence[str] | None = None,
         spawn_region: str | Sequence[Sequence[float]] | None = "test",
         camera: CameraConfig | dict[str, Any] | None = None,
-        physics: PhysicsProtocol | dict[str, Any] | str | None = "v0",
+        physics: PhysicsProtocol | dict[str, Any] | str | None = "v1",
         trial: TrialConfig | dict[str, Any] | None = None,
         render_mode: str | None = None,
         arm: bool = True,
@@ -165,6 +168,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self.camera_config = camera_config(camera)
         self.physics = physics_protocol(physics)
         self.trial_config = trial_config(trial)
+        self.trial_config.substeps(self.physics.timestep)  # the control period fits the step
         self.arm = bool(arm)
         self._load = lambda oid: load_object(oid, ycb_root=ycb_root, bigbird_root=bigbird_root)
         # Validate every id up front: a missing dataset fails here, not in the 100th reset.

@@ -108,7 +108,7 @@ def data_protocol(env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]
     from grasp_type_bench.sim.physics import physics_protocol
 
     kw = dict(env_kwargs or {})
-    physics = physics_protocol(kw.get("physics", "v0"))
+    physics = physics_protocol(kw.get("physics"))
     arm = bool(kw.get("arm", True))
     return {
         "env_id": ENV_ID if arm else "GraspTypeFloating-v0",

@@ -40,9 +40,6 @@ _DEPTH_OFF: tuple[int, ...] = (
     mujoco.mjtRndFlag.mjRND_REFLECTION,
     mujoco.mjtRndFlag.mjRND_SKYBOX,
 )
-#: Switched on: flat, unlit segmentation colours, so the fragment stage computes no lighting
-#: (15.0 -> 12.6 ms per frame on 019 pitcher's scene, llvmpipe, one thread; bit-identical depth).
-_DEPTH_ON: tuple[int, ...] = (mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR)
 
 
 class DepthCamera:
@@ -86,8 +83,6 @@ class DepthCamera:
         flags = self._renderer.scene.flags
         for flag in _DEPTH_OFF:  # no effect on depth, only cost: 9.4 -> 7.9 ms per frame
             flags[flag] = 0
-        for flag in _DEPTH_ON:
-            flags[flag] = 1
         depth = np.asarray(self._renderer.render(), dtype=np.float32)
         invalid = ~np.isfinite(depth) | (depth < self._config.min_range)
         invalid |= depth > self._config.max_range

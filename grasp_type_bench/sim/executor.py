@@ -1,7 +1,9 @@
 """One full grasp trial in simulation: pre-grasp, approach, close, lift, hold, judge.
 
-The trial runs the physics in chunks of ``substeps`` steps (``mj_step(m, d, nstep=k)``) between
-control updates, so Python does not run every physics step (FINDINGS.md).
+The trial runs the physics in chunks of one control period (``mj_step(m, d, nstep=k)`` with
+``k = control_period / timestep``) between control updates, so Python does not run every physics
+step (FINDINGS.md). The period is in seconds, so the controller's timing does not change with the
+physics protocol's time step.
 """
 
 from __future__ import annotations
@@ -32,11 +34,14 @@ class TrialConfig:
     """Timing and thresholds of a trial.
 
     Attributes:
-        substeps: Physics steps per control update (control period = substeps x timestep).
+        control_period: Time between control updates [s]; a whole number of physics time steps
+            (:meth:`substeps`).
         backoff: Pre-grasp distance behind the grasp pose along the approach axis [m].
         approach_time: Duration of the straight-line approach [s].
         approach_waypoints: IK waypoints on the approach line.
         settle_time: Pause after the approach and after the lift for the arm to converge [s].
+        stiffen_time: Time after the close with the stiffened targets, before the contact check
+            and the lift [s].
         lift_height: Lift distance [m] (paper: 15 cm).
         lift_time: Duration of the lift [s].
         lift_waypoints: IK waypoints on the lift line.
@@ -47,11 +52,12 @@ class TrialConfig:
         type_rule: Executed-type thresholds.
     """
 
-    substeps: int = 10
+    control_period: float = 0.02
     backoff: float = 0.1
     approach_time: float = 0.5
     approach_waypoints: int = 5
     settle_time: float = 0.1
+    stiffen_time: float = 0.2
     lift_height: float = 0.15
     lift_time: float = 0.6
     lift_waypoints: int = 5
@@ -62,11 +68,36 @@ class TrialConfig:
     type_rule: TypeRule = field(default_factory=TypeRule)
 
     def __post_init__(self) -> None:
-        if self.substeps < 1 or self.approach_waypoints < 1 or self.lift_waypoints < 1:
-            raise ConfigError("substeps and waypoint counts must be >= 1")
-        for name in ("backoff", "approach_time", "lift_height", "lift_time", "success_rise"):
+        if self.approach_waypoints < 1 or self.lift_waypoints < 1:
+            raise ConfigError(
+                "TrialConfig.approach_waypoints and lift_waypoints must be >= 1, got "
+                f"{self.approach_waypoints!r} and {self.lift_waypoints!r}"
+            )
+        for name in (
+            "control_period",
+            "backoff",
+            "approach_time",
+            "stiffen_time",
+            "lift_height",
+            "lift_time",
+            "success_rise",
+        ):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"TrialConfig.{name} must be > 0, got {getattr(self, name)!r}")
+
+    def substeps(self, timestep: float) -> int:
+        """Physics steps per control update at ``timestep`` [s].
+
+        Raises:
+            ConfigError: ``control_period`` is not a whole number (>= 1) of time steps.
+        """
+        steps = round(self.control_period / timestep)
+        if steps < 1 or abs(steps * timestep - self.control_period) > 1e-9:
+            raise ConfigError(
+                f"TrialConfig.control_period {self.control_period!r} s is not a whole number of "
+                f"physics time steps ({timestep!r} s); use a multiple of the time step"
+            )
+        return steps
 
 
 class GraspExecutor:
@@ -94,7 +125,8 @@ class GraspExecutor:
         if arm:
             robot += [model.body(n).id for n in C.ARM_BODIES]
         self._robot_bodies = frozenset(robot)
-        self._dt = model.opt.timestep * self.config.substeps
+        self._substeps = self.config.substeps(model.opt.timestep)
+        self._dt = model.opt.timestep * self._substeps
         self._steps = 0
 
     # ---------------------------------------------------------------- helpers
@@ -112,8 +144,8 @@ class GraspExecutor:
             data.qvel[self._hand_v] = 0.0
 
     def _chunk(self, data: mujoco.MjData) -> None:
-        mujoco.mj_step(self.model, data, nstep=self.config.substeps)
-        self._steps += self.config.substeps
+        mujoco.mj_step(self.model, data, nstep=self._substeps)
+        self._steps += self._substeps
         bad = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
         if bad > 0 or not np.isfinite(data.qpos).all():
             raise SimUnstable("physics diverged (bad qacc / non-finite state)")
@@ -256,7 +288,7 @@ class GraspExecutor:
             if closer.done:
                 break
         data.ctrl[self._hand_act] = closer.stiffen(data.qpos[self._hand_q])
-        for _ in range(max(1, round(0.2 / self._dt))):
+        for _ in range(max(1, round(cfg.stiffen_time / self._dt))):
             self._chunk(data)
         if not self._contacts.hand_object(data):
             return self._fail(planned, FailureReason.NO_CONTACT)

@@ -4,7 +4,15 @@ Success rates are only comparable at a fixed protocol (REFERENCE.md §8), so the
 one frozen, hashed place and every result records the hash. The defaults were chosen by the
 experiment in ``benchmarks/bench_grasp_hold.py`` (results in ``docs/physics.md``), starting from the
 settings measured in ``FINDINGS.md``: implicit-fast integration, elliptic friction cones,
-impratio 10, a stiff object contact (solref 4 ms) that wins over the hand's by priority.
+impratio 10, a stiff object contact that wins over the hand's by priority.
+
+Named protocols (:data:`PHYSICS_PROTOCOLS`):
+
+- ``v0`` (2026-12-12): time step 2 ms, object contact time constant 4 ms.
+- ``v1`` (2026-12-13, the default): time step 4 ms, object contact time constant 8 ms (MuJoCo's
+  floor is 2 time steps). Half the physics steps per trial for the same simulated time; it keeps
+  the hold criterion (creep and penetration under 1 mm, ``docs/physics.md``) and was adopted to
+  meet the env's speed target (``docs/performance.md``).
 """
 
 from __future__ import annotations
@@ -20,7 +28,7 @@ import mujoco
 from grasp_type_bench.configs import coerce_config
 from grasp_type_bench.errors import ConfigError
 
-__all__ = ["DEFAULT_PHYSICS", "PhysicsProtocol", "physics_protocol"]
+__all__ = ["DEFAULT_PHYSICS", "PHYSICS_PROTOCOLS", "PhysicsProtocol", "physics_protocol"]
 
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -35,7 +43,7 @@ class PhysicsProtocol:
     """Simulator settings for a grasp trial. Frozen; part of every result's provenance.
 
     Attributes:
-        name: Protocol identifier, bumped with any change (``"v0"``).
+        name: Protocol identifier, bumped with any change (``"v1"``; the defaults are v1's).
         timestep: Physics step [s].
         integrator: ``"implicitfast"``, ``"implicit"`` or ``"euler"`` (RK4 diverges with
             stiff servos).
@@ -51,8 +59,8 @@ class PhysicsProtocol:
         hand_friction: Sliding friction of the hand's geoms (paper simulation: mu = 1.0).
     """
 
-    name: str = "v0"
-    timestep: float = 0.002
+    name: str = "v1"
+    timestep: float = 0.004
     integrator: str = "implicitfast"
     cone: str = "elliptic"
     impratio: float = 10.0
@@ -60,7 +68,7 @@ class PhysicsProtocol:
     solver_iterations: int = 100
     object_condim: int = 4
     object_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
-    object_solref: tuple[float, float] = (0.004, 1.0)
+    object_solref: tuple[float, float] = (0.008, 1.0)
     object_solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     object_priority: int = 1
     hand_friction: float = 1.0
@@ -121,14 +129,23 @@ class PhysicsProtocol:
 #: The protocol every shipped result and model was produced under.
 DEFAULT_PHYSICS = PhysicsProtocol()
 
+#: Named protocols, as ``physics="v0"`` etc. accepts them.
+PHYSICS_PROTOCOLS: dict[str, PhysicsProtocol] = {
+    "v0": PhysicsProtocol(name="v0", timestep=0.002, object_solref=(0.004, 1.0)),
+    DEFAULT_PHYSICS.name: DEFAULT_PHYSICS,
+}
+
 
 def physics_protocol(value: PhysicsProtocol | dict[str, Any] | str | None) -> PhysicsProtocol:
-    """Coerce an env/CLI argument (None, a protocol, its dict form or ``"v0"``) to a protocol."""
-    if value is None or value == DEFAULT_PHYSICS.name:
+    """Coerce an env/CLI argument (None: the default; a name of :data:`PHYSICS_PROTOCOLS`, a
+    protocol or its dict form) to a protocol."""
+    if value is None:
         return DEFAULT_PHYSICS
+    if isinstance(value, str) and value in PHYSICS_PROTOCOLS:
+        return PHYSICS_PROTOCOLS[value]
     if isinstance(value, (PhysicsProtocol, dict)):
         return coerce_config(PhysicsProtocol, value, "physics protocol")
     raise ConfigError(
-        f"physics protocol {value!r} not understood; pass {DEFAULT_PHYSICS.name!r}, a dict of "
-        "PhysicsProtocol fields or a PhysicsProtocol"
+        f"physics protocol {value!r} not understood; pass one of {sorted(PHYSICS_PROTOCOLS)}, "
+        "a dict of PhysicsProtocol fields or a PhysicsProtocol"
     )

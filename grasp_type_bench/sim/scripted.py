@@ -77,5 +77,5 @@ def settled_primitive_scene(
     data.joint(C.OBJECT_JOINT).qpos = [xy[0], xy[1], z, 1.0, 0.0, 0.0, 0.0]
     executor.driver.park(data)
     executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
-    mujoco.mj_step(model, data, nstep=200)
+    mujoco.mj_step(model, data, nstep=round(0.4 / model.opt.timestep))  # 0.4 s
     return model, data, executor

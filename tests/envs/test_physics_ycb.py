@@ -88,8 +88,15 @@ def test_grasp_inside_table_fails_cleanly(ycb_env: gym.Env) -> None:
 
 
 def test_sim_blowup_is_a_failed_trial_and_env_recovers() -> None:
-    # one solver iteration with impratio 100: settles, then diverges once the fingers squeeze
-    unstable = {"name": "unstable-test", "solver_iterations": 1, "impratio": 100.0}
+    # v0's 2 ms step with one solver iteration and impratio 100: settles, then diverges once the
+    # fingers squeeze (at v1's 4 ms step it diverges while settling)
+    unstable = {
+        "name": "unstable-test",
+        "timestep": 0.002,
+        "object_solref": [0.004, 1.0],
+        "solver_iterations": 1,
+        "impratio": 100.0,
+    }
     env = gym.make("GraspType-v0", object_ids=["builtin/chips_can"], physics=unstable)
     try:
         info = _reset_upright(env, "builtin/chips_can")

@@ -81,9 +81,8 @@ def test_camera_config_errors_name_the_value() -> None:
 
 
 def test_skipped_render_passes_leave_depth_bit_identical() -> None:
-    # DepthCamera switches off shadows, reflections and the skybox and renders flat segmentation
-    # colours; a plain mujoco.Renderer with every default pass on must give the same bytes
-    # (robot, object and table in view).
+    # DepthCamera switches off shadows, reflections and the skybox; a plain mujoco.Renderer
+    # with every default pass on must give the same bytes (robot, object and table in view).
     from grasp_type_bench.objects import load_object
 
     config = CameraConfig()

@@ -84,8 +84,9 @@ def test_scripted_power_grasp_lifts_and_holds_cylinder(arm: bool) -> None:
     rel0 = palm.xmat.reshape(3, 3).T @ (data.body(C.OBJECT_BODY).xpos - palm.xpos)
     worst = 0.0
     obj_body = model.body(C.OBJECT_BODY).id
-    for _ in range(100):
-        mujoco.mj_step(model, data, nstep=10)
+    chunk = executor.config.substeps(model.opt.timestep)
+    for _ in range(round(2.0 / (chunk * model.opt.timestep))):  # 2 s
+        mujoco.mj_step(model, data, nstep=chunk)
         for i in range(data.ncon):
             con = data.contact[i]
             bodies = {model.geom_bodyid[con.geom1], model.geom_bodyid[con.geom2]}
