@@ -11,7 +11,9 @@ Reported per configuration (best of ``--repeats`` blocks of ``--trials`` trials)
 * trials/s on one core = 1 / mean(reset + step wall time), and trials per CPU-second of this
   process (less sensitive to other jobs on a shared machine);
 * overhead = trial wall time / time spent inside ``mujoco.mj_step`` during that trial (the bare
-  physics cost of the same steps; everything else is IK, control, contacts, rendering, Python);
+  physics cost of the same steps; everything else is IK, control, contacts, rendering, Python),
+  for ``reset`` + ``step`` together and for ``step`` alone (the issue's trial: one step is one
+  full grasp trial; ``reset`` adds the settling, the parking and the depth render);
 * outcomes of the trials (failure reasons), so a fast-but-failing grasp is visible.
 
 Then a cProfile of one block on the arm with the decomposed mustard bottle (top 10 cumulative).
@@ -103,7 +105,7 @@ def run_block(
 ) -> dict[str, Any]:
     """``trials`` reset + step pairs; wall and physics time, steps and outcomes."""
     rng = np.random.default_rng(seed)
-    wall = reset_s = cpu = 0.0
+    wall = reset_s = cpu = step_wall = step_physics = 0.0
     outcomes: collections.Counter[str] = collections.Counter()
     timer = StepTimer()
     with timer if timed else contextlib.nullcontext():
@@ -113,11 +115,16 @@ def run_block(
             c0 = time.process_time()
             t0 = time.perf_counter()
             _obs, info = env.reset(seed=seed + k, options=options)
+            action = power_side_action(env, info)
+            physics_before = timer.seconds
             t1 = time.perf_counter()
-            _obs, _r, _term, _trunc, out = env.step(power_side_action(env, info))
-            wall += time.perf_counter() - t0
+            _obs, _r, _term, _trunc, out = env.step(action)
+            t2 = time.perf_counter()
+            step_wall += t2 - t1
+            step_physics += timer.seconds - physics_before
+            wall += t2 - t0
             cpu += time.process_time() - c0
-            reset_s += t1 - t0
+            reset_s += t1 - t0  # (includes computing the scripted action: < 0.1 ms)
             outcomes[out["failure_reason"]] += 1
     return {
         "trial_ms": 1000 * wall / trials,
@@ -126,6 +133,7 @@ def run_block(
         "steps_per_trial": timer.steps / trials,
         "physics_ms": 1000 * timer.seconds / trials,
         "overhead": wall / timer.seconds if timed else float("nan"),
+        "step_overhead": step_wall / step_physics if timed else float("nan"),
         "outcomes": dict(outcomes),
     }
 
@@ -162,6 +170,7 @@ def bench(
         "trials_per_s": 1000.0 / best["trial_ms"],
         "trials_per_cpu_s": 1000.0 / min(b["trial_cpu_ms"] for b in blocks),
         "min_overhead": min(b["overhead"] for b in blocks),
+        "min_step_overhead": min(b["step_overhead"] for b in blocks),
         "outcomes": dict(outcomes),
     }
 
@@ -250,27 +259,29 @@ def main() -> None:
     print(
         "| env | object | trials/s/core (wall) | trials per CPU-s | trial [ms] "
         "| of which reset [ms] | steps/trial "
-        "| mj_step time [ms] | overhead (wall / mj_step) | outcomes (all blocks) |"
+        "| mj_step time [ms] | overhead reset+step | overhead step | outcomes (all blocks) |"
     )
-    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
     for r in rows:
         outcomes = ", ".join(f"{k} {v}" for k, v in sorted(r["outcomes"].items()))
         print(
             f"| {r['env']} | {r['object']} | {r['trials_per_s']:.2f} | "
             f"{r['trials_per_cpu_s']:.2f} | {r['trial_ms']:.0f} | "
             f"{r['reset_ms']:.0f} | {r['steps_per_trial']:.0f} | {r['physics_ms']:.0f} | "
-            f"{r['overhead']:.2f}x | {outcomes} |"
+            f"{r['overhead']:.2f}x | {r['step_overhead']:.2f}x | {outcomes} |"
         )
     arm_ycb = [r for r in rows if r["env"] == "GraspType-v0" and not r["object"].startswith("b")]
     if arm_ycb:
         worst_rate = min(r["trials_per_s"] for r in arm_ycb)
         worst_cpu = min(r["trials_per_cpu_s"] for r in arm_ycb)
         worst_over = max(r["overhead"] for r in rows)
+        worst_step = max(r["step_overhead"] for r in rows)
         print(
             f"\nTargets: >= 5 trials/s/core with the arm on decomposed YCB: worst "
             f"{worst_rate:.2f} wall, {worst_cpu:.2f} per CPU-s "
             f"({'met' if min(worst_rate, worst_cpu) >= 5 else 'NOT met'}); overhead < 1.2x: "
-            f"worst {worst_over:.2f}x ({'met' if worst_over < 1.2 else 'NOT met'})"
+            f"worst {worst_step:.2f}x for step ({'met' if worst_step < 1.2 else 'NOT met'}), "
+            f"{worst_over:.2f}x for reset + step ({'met' if worst_over < 1.2 else 'NOT met'})"
         )
     prof_text = ""
     if not args.no_profile:

@@ -1,7 +1,8 @@
 """The physics-protocol experiment: does a scripted power grasp hold a cylinder in the air?
 
 For each variant of :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` (the default ``v1``,
-one-field changes of it, and the earlier default ``v0``) a 0.5 kg cylinder (radius 35 mm, half-height 10 cm) stands on the table;
+one-field changes of it, and the earlier default ``v0``) a 0.5 kg cylinder (radius 35 mm,
+half-height 10 cm) stands on the table;
 the hand on the LBR4 arm runs a scripted power side grasp through the trial executor (approach,
 close, stiffen, lift 15 cm, hold), then holds it in the air for a further 2 s. Measured over
 those 2 s: creep (object motion relative to the palm frame [mm]), the deepest hand-object

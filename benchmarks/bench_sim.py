@@ -4,8 +4,8 @@ Scenes: the hand on the LBR4 arm (and the floating hand) with one object on the 
 primitive cylinder of the physics experiment (one geom) or the CoACD-decomposed YCB 006 mustard
 bottle (needs ``GRASP_TYPE_BENCH_YCB``; decomposed on first use and cached).
 
-* free motion: the arm sways around its home pose (targets updated once per control period) with the object
-  resting on the table, no robot contact;
+* free motion: the arm sways around its home pose (targets updated once per control period) with
+  the object resting on the table, no robot contact;
 * grasping: after a scripted power side grasp has lifted the object 15 cm (trial executor), the
   hand holds it in the air;
 * depth render at 512 x 424 with ``mujoco.Renderer``: the first GL context of this process

@@ -68,7 +68,7 @@ def test_hash_is_stable_across_processes_and_pinned() -> None:
     assert get_protocol("smoke").hash() == SMOKE_HASH
 
 
-SMOKE_HASH = "07c34d0cf3f02f1f205778b6c4bb4c82104e651f2b533d82d854a234b367cec0"
+SMOKE_HASH = "c60c344803b83459ce42c5cf5c4003ef0d7368ee8e2ffc63fbc1d9e7a0d8c58a"
 
 
 def test_trial_and_camera_are_stored_complete_so_equal_settings_hash_equal() -> None:

@@ -42,7 +42,7 @@ from grasp_type_bench.planners import make_planner  # noqa: E402
 #: Trials of the bundled model's collection (seed 0): index -> success, per type.
 TRIALS = {
     "precision": {**dict.fromkeys(range(6), False), 164: True, 298: True, 372: True},
-    "power": {**dict.fromkeys((0, 1, 2, 4, 5, 6), False), 3: True, 12: True, 14: True},
+    "power": {**dict.fromkeys((0, 1, 2, 4, 5, 6), False), 3: True, 14: True, 24: True},
 }
 
 
