@@ -55,9 +55,20 @@ class DepthCamera:
         self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, C.CAMERA)
         if self._camera_id < 0:
             raise ValueError(f"model has no camera named {C.CAMERA!r}")
-        self._renderer: mujoco.Renderer | None = mujoco.Renderer(
-            model, height=config.height, width=config.width
-        )
+        # No multisampling for depth: the offscreen buffer's samples (the model's
+        # vis.quality.offsamples, 4 by default) only smooth colour edges. Measured on 54 renders of
+        # the paper objects before and after trials, the depth is bit-identical without them and
+        # a frame takes ~40 % less (13.1 -> 7.9 ms, llvmpipe, one thread; docs/performance.md).
+        # The context reads the setting once, when it is made; the model keeps its own value.
+        quality = model.vis.quality
+        samples = quality.offsamples
+        quality.offsamples = 0
+        try:
+            self._renderer: mujoco.Renderer | None = mujoco.Renderer(
+                model, height=config.height, width=config.width
+            )
+        finally:
+            quality.offsamples = samples
         self._renderer.enable_depth_rendering()
         self._intrinsics = config.intrinsics
         self._intrinsics.setflags(write=False)

@@ -81,8 +81,9 @@ def test_camera_config_errors_name_the_value() -> None:
 
 
 def test_skipped_render_passes_leave_depth_bit_identical() -> None:
-    # DepthCamera switches off shadows, reflections and the skybox; a plain mujoco.Renderer
-    # with every default pass on must give the same bytes (robot, object and table in view).
+    # DepthCamera switches off shadows, reflections and the skybox and renders without
+    # multisampling; a plain mujoco.Renderer with every default pass on and the model's 4
+    # samples must give the same bytes (robot, object and table in view).
     from grasp_type_bench.objects import load_object
 
     config = CameraConfig()
@@ -90,12 +91,14 @@ def test_skipped_render_passes_leave_depth_bit_identical() -> None:
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     with DepthCamera(model, config) as camera:
+        assert camera._renderer is not None and camera._renderer._mjr_context.offSamples == 0
         ours = camera.render(data).depth
     plain = mujoco.Renderer(model, height=config.height, width=config.width)
     try:
         plain.enable_depth_rendering()
         plain.update_scene(data, camera=C.CAMERA)
         assert plain.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] == 1
+        assert model.vis.quality.offsamples == 4  # DepthCamera left the model's setting alone
         ref = np.asarray(plain.render(), dtype=np.float32)
     finally:
         plain.close()
