@@ -9,7 +9,8 @@ grasp computed from the true pose (as in the env tests), which reaches the close
 Reported per configuration (best of ``--repeats`` blocks of ``--trials`` trials):
 
 * trials/s on one core = 1 / mean(reset + step wall time), and trials per CPU-second of this
-  process (less sensitive to other jobs on a shared machine);
+  process (less sensitive to other jobs on a shared machine); the scripted action (the stand-in
+  for a planner) is computed between the two calls and not timed;
 * overhead = trial wall time / time spent inside ``mujoco.mj_step`` during that trial (the bare
   physics cost of the same steps; everything else is IK, control, contacts, rendering, Python),
   for ``reset`` + ``step`` together and for ``step`` alone (the issue's trial: one step is one
@@ -115,16 +116,19 @@ def run_block(
             c0 = time.process_time()
             t0 = time.perf_counter()
             _obs, info = env.reset(seed=seed + k, options=options)
-            action = power_side_action(env, info)
-            physics_before = timer.seconds
             t1 = time.perf_counter()
-            _obs, _r, _term, _trunc, out = env.step(action)
+            c1 = time.process_time()
+            action = power_side_action(env, info)  # the "planner": not timed
+            physics_before = timer.seconds
+            c2 = time.process_time()
             t2 = time.perf_counter()
-            step_wall += t2 - t1
+            _obs, _r, _term, _trunc, out = env.step(action)
+            t3 = time.perf_counter()
+            cpu += (c1 - c0) + (time.process_time() - c2)
+            step_wall += t3 - t2
             step_physics += timer.seconds - physics_before
-            wall += t2 - t0
-            cpu += time.process_time() - c0
-            reset_s += t1 - t0  # (includes computing the scripted action: < 0.1 ms)
+            wall += (t1 - t0) + (t3 - t2)
+            reset_s += t1 - t0
             outcomes[out["failure_reason"]] += 1
     return {
         "trial_ms": 1000 * wall / trials,
