@@ -1,15 +1,17 @@
-"""Build frozen config dataclasses from JSON-friendly values (``gym.make`` kwargs, CLI JSON)."""
+"""Build frozen config dataclasses from JSON-friendly values (``gym.make`` kwargs, CLI JSON), and
+the canonical JSON form that configs are hashed and stored in."""
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import typing
 from collections.abc import Mapping
 from typing import Any, TypeVar
 
 from grasp_type_bench.errors import ConfigError
 
-__all__ = ["coerce_config"]
+__all__ = ["canonical_json", "coerce_config"]
 
 T = TypeVar("T")
 
@@ -40,3 +42,10 @@ def coerce_config(cls: type[T], value: T | Mapping[str, Any] | None, what: str) 
             item = coerce_config(hint, item, f"{what}.{name}")
         kwargs[name] = item
     return cls(**kwargs)
+
+
+def canonical_json(obj: Any) -> str:
+    """JSON with sorted keys, no whitespace and no NaN: the bytes that get hashed and stored."""
+    return json.dumps(
+        obj, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
+    )

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from grasp_type_bench.bench.errors import UnknownProtocolError
+from grasp_type_bench.configs import canonical_json
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.sim import constants as C
@@ -52,13 +53,6 @@ __all__ = [
 
 _POSE_TAG = 1
 _PLANNER_TAG = 2
-
-
-def canonical_json(obj: Any) -> str:
-    """JSON with sorted keys, no whitespace and no NaN: the bytes that get hashed."""
-    return json.dumps(
-        obj, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
-    )
 
 
 def _id_key(text: str) -> int:

@@ -154,7 +154,8 @@ def _add_train(subparsers: Any) -> None:
 
 
 def _execution_protocol_of(data: str) -> dict[str, Any] | None:
-    """The execution part of a collection directory's data protocol (None: no manifest)."""
+    """The execution part of a collection directory's data protocol (None: no manifest), for
+    collections whose shards predate the execution protocol in the dataset file."""
     from grasp_type_bench.learning.collection_store import read_manifest
     from grasp_type_bench.learning.collection_worker import without_spawn_region
 
@@ -173,9 +174,9 @@ def _train(args: argparse.Namespace) -> int:
 
     config = GraspModelConfig(k=args.k, prior_on=args.prior_on, seed=args.seed)
     dataset = load_dataset(args.data)
-    models = train_models(dataset, config)
+    models = train_models(dataset, config)  # carries the data's execution protocol, if any
     executed_under = _execution_protocol_of(args.data)
-    if executed_under is not None:  # the planners check it against the env they plan in
+    if "execution_protocol" not in models.metadata and executed_under is not None:
         models = dataclasses.replace(
             models, metadata={**models.metadata, "execution_protocol": executed_under}
         )

@@ -301,6 +301,7 @@ def collect(
     manifest = config.manifest()
     check_manifest(out_dir, manifest)
     phash = manifest["protocol_hash"]
+    executed_under = worker.without_spawn_region(manifest["protocol"])
     streams = {t: _Stream(t, config, stored_trials(out_dir)) for t in config.grasp_types}
     pending: list[dict[str, Any]] = []
     new = 0
@@ -331,7 +332,7 @@ def collect(
     def flush() -> None:
         out = [r for r in pending if _stream(r).writable(r["index"])]
         if out:
-            write_rows(out_dir, out, phash)
+            write_rows(out_dir, out, phash, executed_under)
         # Rows past a type's K-th success are dropped: a serial run never ran them.
         pending[:] = [
             r

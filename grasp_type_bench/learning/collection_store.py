@@ -103,7 +103,15 @@ def stored_trials(out_dir: str | Path) -> list[dict[str, Any]]:
     return rows
 
 
-def write_rows(out_dir: Path, rows: list[dict[str, Any]], protocol_hash: str) -> None:
+def write_rows(
+    out_dir: Path,
+    rows: list[dict[str, Any]],
+    protocol_hash: str,
+    execution_protocol: Mapping[str, Any] | None = None,
+) -> None:
+    """Append finished trials as shards: a grasp dataset of the planned trials (carrying the
+    execution protocol, so models trained on it know their env) and, for trials that never
+    reached a grasp, an ``unplanned/`` shard."""
     rows = sorted(rows, key=lambda r: (r["grasp_type"], r["index"]))
     planned = [r for r in rows if r["planned"]]
     unplanned = [r for r in rows if not r["planned"]]
@@ -133,6 +141,7 @@ def write_rows(out_dir: Path, rows: list[dict[str, Any]], protocol_hash: str) ->
             grids=np.stack([r["grid"] for r in planned]),
             protocol_hash=protocol_hash,
             extras=ex,
+            execution_protocol=execution_protocol,
         )
         dataset.save(out_dir / f"shard-{_next_shard(out_dir):06d}.npz")
     if unplanned:

@@ -5,16 +5,25 @@ frame, the planned and executed grasp types, the success label, and the visual i
 15-D features o' (already PCA-reduced) or raw 20^3 occupancy grids (PCA fit at training time), or
 both. Any further per-trial arrays (object id, pose, seed, failure reason ...) ride along in
 ``extras``. Files are ``.npz`` with a schema name and version; nothing is pickled.
+
+A dataset also carries, when its collector recorded it, the *execution protocol* of its trials
+(env, arm, physics, camera and trial settings, without the spawn region:
+:func:`~grasp_type_bench.learning.collection_worker.execution_protocol`), so that a model trained
+on it, through the CLI or the Python API, knows which envs it is valid in.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from grasp_type_bench.configs import canonical_json
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.learning.errors import DatasetError, InsufficientDataError
 
@@ -67,6 +76,10 @@ class GraspDataset:
         grids: (N, 20, 20, 20) bool occupancy grids, or None when only features are stored.
         protocol_hash: Hash of the collection protocol the trials ran under ("" if unknown).
         extras: Further per-trial arrays, each with N rows (no object dtype).
+        execution_protocol: The trials' execution protocol (a JSON-serialisable dict), or None
+            when unknown (datasets written before it was recorded, or built by hand). Stored in
+            the file as canonical JSON under ``execution_protocol`` (an optional key of schema
+            version 1).
     """
 
     theta: np.ndarray
@@ -77,6 +90,7 @@ class GraspDataset:
     grids: np.ndarray | None = None
     protocol_hash: str = ""
     extras: Mapping[str, np.ndarray] = field(default_factory=dict)
+    execution_protocol: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         theta = _as_2d("theta", self.theta, THETA_DIM)
@@ -129,6 +143,17 @@ class GraspDataset:
         object.__setattr__(self, "grids", grids)
         object.__setattr__(self, "protocol_hash", str(self.protocol_hash))
         object.__setattr__(self, "extras", extras)
+        if self.execution_protocol is not None:
+            if not isinstance(self.execution_protocol, Mapping):
+                raise DatasetError(
+                    "execution_protocol must be a dict of env settings or None; got "
+                    f"{type(self.execution_protocol).__name__}"
+                )
+            try:  # a canonical, JSON-clean copy (so save/load round-trips it exactly)
+                canonical = json.loads(canonical_json(self.execution_protocol))
+            except (TypeError, ValueError) as exc:
+                raise DatasetError(f"execution_protocol is not JSON-serialisable: {exc}") from None
+            object.__setattr__(self, "execution_protocol", canonical)
 
     def __len__(self) -> int:
         return int(self.theta.shape[0])
@@ -145,6 +170,7 @@ class GraspDataset:
             grids=None if self.grids is None else self.grids[idx],
             protocol_hash=self.protocol_hash,
             extras={k: v[idx] for k, v in self.extras.items()},
+            execution_protocol=self.execution_protocol,
         )
 
     def counts(self, grasp_type: GraspType) -> tuple[int, int]:
@@ -154,7 +180,11 @@ class GraspDataset:
 
     @classmethod
     def concatenate(cls, datasets: Iterable[GraspDataset]) -> GraspDataset:
-        """Rows of several datasets in order; they must agree on protocol hash and arrays."""
+        """Rows of several datasets in order; they must agree on protocol hash and arrays.
+
+        The execution protocol is kept when the parts that record one agree (parts that record
+        none, older files, do not count); parts that disagree raise :class:`DatasetError`.
+        """
         parts = list(datasets)
         if not parts:
             raise DatasetError("cannot concatenate zero datasets")
@@ -171,6 +201,12 @@ class GraspDataset:
                 or set(p.extras) != set(first.extras)
             ):
                 raise DatasetError("datasets to concatenate must hold the same arrays")
+        recorded = [p.execution_protocol for p in parts if p.execution_protocol is not None]
+        if any(r != recorded[0] for r in recorded[1:]):
+            raise DatasetError(
+                "datasets to concatenate record different execution protocols (env settings) "
+                f"under the same protocol hash {first.protocol_hash!r}"
+            )
 
         def cat(get: str) -> np.ndarray:
             return np.concatenate([getattr(p, get) for p in parts])
@@ -184,6 +220,7 @@ class GraspDataset:
             grids=None if first.grids is None else cat("grids"),
             protocol_hash=first.protocol_hash,
             extras={k: np.concatenate([p.extras[k] for p in parts]) for k in first.extras},
+            execution_protocol=recorded[0] if recorded else None,
         )
 
     def save(self, path: str | Path) -> Path:
@@ -199,6 +236,8 @@ class GraspDataset:
             arrays["features"] = self.features
         if self.grids is not None:
             arrays["grids"] = self.grids
+        if self.execution_protocol is not None:
+            arrays["execution_protocol"] = np.array(canonical_json(self.execution_protocol))
         arrays.update({_EXTRA_PREFIX + k: v for k, v in self.extras.items()})
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp.npz")
@@ -238,6 +277,11 @@ class GraspDataset:
                     for k in data.files
                     if k.startswith(_EXTRA_PREFIX)
                 },
+                execution_protocol=(
+                    json.loads(str(data["execution_protocol"]))
+                    if "execution_protocol" in data.files
+                    else None
+                ),
             )
 
 
@@ -305,14 +349,4 @@ def compose_training_set(
         chosen.append(np.sort(rng.choice(fail, size=failure_ratio * k, replace=False)))
     indices = np.concatenate(chosen)
     subset = dataset.subset(indices)
-    extras = {**subset.extras, "source_index": indices}
-    return GraspDataset(
-        theta=subset.theta,
-        planned_type=subset.planned_type,
-        executed_type=subset.executed_type,
-        label=subset.label,
-        features=subset.features,
-        grids=subset.grids,
-        protocol_hash=subset.protocol_hash,
-        extras=extras,
-    )
+    return dataclasses.replace(subset, extras={**subset.extras, "source_index": indices})

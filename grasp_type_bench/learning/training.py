@@ -87,7 +87,9 @@ def train_models(dataset: GraspDataset, config: GraspModelConfig | None = None) 
 
     Steps: draw k successes + ``failure_ratio * k`` failures per type (seeded); fit the PCA over
     the grids of all drawn grasps (all types) when the dataset has grids; fit each type's
-    classifier and prior on that type's rows; fit the type-free model on all rows.
+    classifier and prior on that type's rows; fit the type-free model on all rows. The models'
+    metadata keep the dataset's execution protocol when it records one, and the learned planners
+    refuse envs with other settings.
 
     Args:
         dataset: All collected trials (features or grids).
@@ -120,6 +122,8 @@ def train_models(dataset: GraspDataset, config: GraspModelConfig | None = None) 
         "source_index": [int(i) for i in train.extras["source_index"]],
         "config": asdict(config),
     }
+    if dataset.execution_protocol is not None:  # the planners check it against their env
+        metadata["execution_protocol"] = dict(dataset.execution_protocol)
     return TrainedModels(
         type_models=type_models,
         type_free=type_free,

@@ -32,6 +32,7 @@ from grasp_type_bench.learning.collection_worker import (  # noqa: E402
     SEGMENTATION_FAILED,
     data_protocol,
     data_protocol_hash,
+    execution_protocol,
     trial_seed,
 )
 from grasp_type_bench.learning.dataset import (  # noqa: E402
@@ -103,6 +104,7 @@ def test_shards_load_without_pickle_and_carry_schema_and_protocol(serial_run: Pa
     shards = sorted(serial_run.glob("shard-*.npz"))
     assert len(shards) == 3  # 6 rows, 2 per shard
     expected = data_protocol_hash({"spawn_region": "train"})
+    executed = execution_protocol({"spawn_region": "train"})  # what models trained on it check
     for path in shards:
         with np.load(path, allow_pickle=False) as data:
             assert str(data["schema"]) == DATASET_SCHEMA
@@ -112,6 +114,8 @@ def test_shards_load_without_pickle_and_carry_schema_and_protocol(serial_run: Pa
             assert data["theta"].shape[1] == 14
             for key in ("object_pose", "seed", "trial_index", "failure_reason", "lift_success"):
                 assert f"extra/{key}" in data.files
+            assert json.loads(str(data["execution_protocol"])) == executed
+    assert load_dataset(serial_run).execution_protocol == executed
     manifest = json.loads((serial_run / MANIFEST_NAME).read_text())
     assert manifest["protocol_hash"] == expected
     assert manifest["protocol"] == data_protocol({"spawn_region": "train"})

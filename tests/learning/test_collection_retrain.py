@@ -35,7 +35,10 @@ from grasp_type_bench.learning.collection_worker import (  # noqa: E402
     execution_protocol,
 )
 from grasp_type_bench.learning.dataset import load_dataset  # noqa: E402
-from grasp_type_bench.learning.serialization import load_models  # noqa: E402
+from grasp_type_bench.learning.errors import ProtocolMismatchError  # noqa: E402
+from grasp_type_bench.learning.models import GraspModelConfig  # noqa: E402
+from grasp_type_bench.learning.serialization import load_models, save_models  # noqa: E402
+from grasp_type_bench.learning.training import train_models  # noqa: E402
 from grasp_type_bench.objects import object_set  # noqa: E402
 from grasp_type_bench.planners import make_planner  # noqa: E402
 
@@ -68,6 +71,22 @@ def test_rerun_trials_reproduce_the_collection_outcomes(collected: Path) -> None
             zip(ds.extras["trial_index"][mine].tolist(), ds.label[mine].tolist(), strict=True)
         )
         assert got == TRIALS[t.label]
+
+
+def test_models_trained_through_the_python_api_check_their_env(
+    collected: Path, tmp_path: Path
+) -> None:
+    # The collected shards carry their execution protocol, so train_models (not only the CLI)
+    # records it and the planners refuse an env with other settings.
+    dataset = load_dataset(collected)
+    assert dataset.execution_protocol == execution_protocol({"spawn_region": "train"})
+    models = train_models(dataset, GraspModelConfig(k=3, prior_on="all"))
+    assert models.metadata["execution_protocol"] == dataset.execution_protocol
+    path = save_models(models, tmp_path / "api.npz")
+    planner = make_planner("type-aware", model_path=str(path))
+    planner.check_env_protocol(execution_protocol({"arm": True}))  # the env it came from
+    with pytest.raises(ProtocolMismatchError, match="arm, env_id differ"):
+        planner.check_env_protocol(execution_protocol({"arm": False}))
 
 
 def test_train_cli_on_the_collected_set_then_plan_in_the_env(

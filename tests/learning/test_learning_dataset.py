@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,28 @@ def test_save_load_round_trip_without_pickle(tmp_path: Path) -> None:
         np.testing.assert_array_equal(getattr(back, name), getattr(ds, name))
     assert back.features is None
     np.testing.assert_array_equal(back.extras["object_id"], ds.extras["object_id"])
+
+
+def test_execution_protocol_round_trips_and_survives_concatenation(tmp_path: Path) -> None:
+    ds = synthetic_dataset(n_per_type=20)
+    assert ds.execution_protocol is None  # built by hand: unknown
+    executed = {"arm": True, "physics": {"timestep": 0.004}, "trial": {"hold_time": 0.3}}
+    tagged = dataclasses.replace(ds, execution_protocol=executed)
+    back = GraspDataset.load(tagged.save(tmp_path / "d.npz"))
+    assert back.execution_protocol == executed
+    assert GraspDataset.load(ds.save(tmp_path / "old.npz")).execution_protocol is None
+    # subsets and the paper's training set keep it; shards without one (older files) do not count
+    assert tagged.subset([0, 1]).execution_protocol == executed
+    assert compose_training_set(tagged, k=3).execution_protocol == executed
+    both = GraspDataset.concatenate([tagged.subset([0, 1]), ds.subset([2, 3])])
+    assert both.execution_protocol == executed
+    other = dataclasses.replace(ds, execution_protocol={**executed, "arm": False})
+    with pytest.raises(DatasetError, match="different execution protocols"):
+        GraspDataset.concatenate([tagged, other])
+    with pytest.raises(DatasetError, match="not JSON-serialisable"):
+        dataclasses.replace(ds, execution_protocol={"x": object()})
+    with pytest.raises(DatasetError, match="must be a dict"):
+        dataclasses.replace(ds, execution_protocol="v1")  # type: ignore[arg-type]
 
 
 def test_directory_of_shards_loads_in_name_order(tmp_path: Path) -> None:
