@@ -6,7 +6,7 @@ the simulation. A driver returns ``None`` from :meth:`RobotDriver.plan` when a p
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Protocol
 
 import mujoco
@@ -22,8 +22,17 @@ __all__ = ["ArmDriver", "FloatingDriver", "RobotDriver"]
 class RobotDriver(Protocol):
     """Moves the palm through a sequence of targets."""
 
-    def plan(self, palm_poses: Sequence[np.ndarray]) -> list[np.ndarray] | None:
-        """Control targets for palm poses (7-vectors), or None when one is unreachable."""
+    def plan(
+        self,
+        palm_poses: Sequence[np.ndarray],
+        accept: Callable[[np.ndarray], bool] | None = None,
+    ) -> list[np.ndarray] | None:
+        """Control targets for palm poses (7-vectors), or None when one is unreachable.
+
+        ``accept`` (the arm only): a test of the first target (the pre-grasp configuration); the
+        IK restart seeds are tried in order until a solution passes it, as a motion planner picks
+        a collision-free configuration. None: the first converged solution.
+        """
 
     def teleport(self, data: mujoco.MjData, target: np.ndarray) -> None:
         """Put the robot at a target at rest (as a collision-free motion planner would)."""
@@ -45,8 +54,25 @@ class ArmDriver:
         self._act = np.array([model.actuator(a).id for a in C.ARM_ACTUATORS])
         self.last_errors: list[float] = []
 
-    def plan(self, palm_poses: Sequence[np.ndarray]) -> list[np.ndarray] | None:
-        seeds: list[Sequence[float] | np.ndarray] = [C.ARM_HOME_QPOS, *_RESTART_SEEDS]
+    def plan(
+        self,
+        palm_poses: Sequence[np.ndarray],
+        accept: Callable[[np.ndarray], bool] | None = None,
+    ) -> list[np.ndarray] | None:
+        if accept is None:
+            return self._chain(palm_poses, [C.ARM_HOME_QPOS, *_RESTART_SEEDS])
+        for seed in (C.ARM_HOME_QPOS, *_RESTART_SEEDS):
+            sol = self._ik.solve(palm_poses[0][:3], palm_poses[0][3:7], seeds=[seed])
+            if sol.success and accept(sol.qpos):
+                out = self._chain(palm_poses, [seed])
+                if out is not None:
+                    return out
+        return None
+
+    def _chain(
+        self, palm_poses: Sequence[np.ndarray], seeds: list[Sequence[float] | np.ndarray]
+    ) -> list[np.ndarray] | None:
+        """Chained IK: the first pose from ``seeds`` (in order), each next one from the last."""
         out: list[np.ndarray] = []
         self.last_errors = []
         for pose in palm_poses:
@@ -99,7 +125,13 @@ class FloatingDriver:
         joint = model.joint("hand_free")
         self._qadr, self._dadr = int(joint.qposadr[0]), int(joint.dofadr[0])
 
-    def plan(self, palm_poses: Sequence[np.ndarray]) -> list[np.ndarray] | None:
+    def plan(
+        self,
+        palm_poses: Sequence[np.ndarray],
+        accept: Callable[[np.ndarray], bool] | None = None,
+    ) -> list[np.ndarray] | None:
+        # One hand pose per palm pose: there is no other configuration to choose.
+        del accept
         return [matrix_to_pose(pose_to_matrix(p) @ self._palm_to_base) for p in palm_poses]
 
     def teleport(self, data: mujoco.MjData, target: np.ndarray) -> None:

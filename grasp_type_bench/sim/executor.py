@@ -8,6 +8,7 @@ physics protocol's time step.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -122,9 +123,10 @@ class GraspExecutor:
         self._table = model.body(C.TABLE_BODY).id
         self._palm_site = model.site(C.PALM_SITE).id
         robot = [model.body(n).id for n in (*C.HAND_BODIES, C.HAND_ROOT_BODY)]
-        if arm:
-            robot += [model.body(n).id for n in C.ARM_BODIES]
-        self._robot_bodies = frozenset(robot)
+        self._hand_bodies = frozenset(robot)
+        self._arm_bodies = frozenset(model.body(n).id for n in C.ARM_BODIES) if arm else frozenset()
+        self._robot_bodies = frozenset(robot) | self._arm_bodies
+        self._scratch = mujoco.MjData(model)  # for testing candidate arm configurations
         self._substeps = self.config.substeps(model.opt.timestep)
         self._dt = model.opt.timestep * self._substeps
         self._steps = 0
@@ -150,16 +152,36 @@ class GraspExecutor:
         if bad > 0 or not np.isfinite(data.qpos).all():
             raise SimUnstable("physics diverged (bad qacc / non-finite state)")
 
-    def _robot_touches_world(self, data: mujoco.MjData) -> str | None:
-        """``"robot_body/other_body"`` of a robot contact with the object or table, else None."""
+    def _robot_touches_world(
+        self, data: mujoco.MjData, bodies: frozenset[int] | None = None
+    ) -> str | None:
+        """``"robot_body/other_body"`` of a contact of ``bodies`` (default: the robot's) with the
+        object or table, else None."""
+        mine = self._robot_bodies if bodies is None else bodies
         body_of = self.model.geom_bodyid
         for i in range(data.ncon):
             b1 = int(body_of[data.contact[i].geom1])
             b2 = int(body_of[data.contact[i].geom2])
             for a, b in ((b1, b2), (b2, b1)):
-                if a in self._robot_bodies and (b == self._object or b == self._table):
+                if a in mine and (b == self._object or b == self._table):
                     return f"{self.model.body(a).name}/{self.model.body(b).name}"
         return None
+
+    def _collision_free(
+        self, data: mujoco.MjData, hand: np.ndarray
+    ) -> Callable[[np.ndarray], bool]:
+        """A test of arm configurations at the pre-grasp: robot clear of table and object (in a
+        scratch copy of ``data``, which is not touched)."""
+        scratch = self._scratch
+
+        def free(arm_target: np.ndarray) -> bool:
+            mujoco.mj_copyData(scratch, self.model, data)
+            self.driver.teleport(scratch, arm_target)
+            self.set_hand(scratch, hand, teleport=True)
+            mujoco.mj_forward(self.model, scratch)
+            return self._robot_touches_world(scratch) is None
+
+        return free
 
     def _object_table_contact(self, data: mujoco.MjData) -> bool:
         body_of = self.model.geom_bodyid
@@ -254,6 +276,18 @@ class GraspExecutor:
         self.set_hand(data, hand, teleport=True)
         mujoco.mj_forward(self.model, data)
         hit = self._robot_touches_world(data)
+        if hit and self._arm_bodies and not self._robot_touches_world(data, self._hand_bodies):
+            # Only the arm is in the way: choose another arm configuration for the same palm
+            # path, as a collision-free motion planner would (the IK restarts, in order).
+            others = self.driver.plan(
+                [*approach, *lift[1:]], accept=self._collision_free(data, hand)
+            )
+            if others is not None:
+                app_targets, lift_targets = others[: len(approach)], others[len(approach) - 1 :]
+                self.driver.teleport(data, app_targets[0])
+                self.set_hand(data, hand, teleport=True)
+                mujoco.mj_forward(self.model, data)
+                hit = self._robot_touches_world(data)
         if hit:
             return self._fail(
                 planned, FailureReason.APPROACH_COLLISION, phase="pre_grasp", contact=hit

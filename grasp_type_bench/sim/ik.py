@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import logging
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -37,6 +38,9 @@ class _NoConvergenceFilter(logging.Filter):
 
 
 logging.getLogger("absl").addFilter(_NoConvergenceFilter())
+
+#: IK solutions kept per solver (a trial solves 11 waypoints, more with restarts).
+_CACHE_SIZE = 512
 
 
 @dataclass(frozen=True)
@@ -81,7 +85,9 @@ class ArmIK:
         self._qadr = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
         self._limits = C.arm_joint_limits()
         self._pos_tol, self._rot_tol, self._max_steps = pos_tol, rot_tol, max_steps
-        self._cache: dict[tuple[bytes, bytes], IKSolution] = {}
+        # bounded, least recently used first out: a long collection would otherwise keep every
+        # trial's waypoints
+        self._cache: OrderedDict[tuple[bytes, bytes], IKSolution] = OrderedDict()
 
     def _errors(self, pos: np.ndarray, quat: np.ndarray) -> tuple[float, float]:
         site = self._physics.data.ptr.site(C.PALM_SITE)
@@ -100,13 +106,17 @@ class ArmIK:
         """Arm angles that put the palm site at ``pos`` [m] with orientation ``quat`` (w, x, y, z).
 
         Seeds are tried in order; the first within-limit converged solution wins. Results are
-        cached per (target, first seed), so a repeated waypoint costs nothing.
+        cached per (target, seeds), so a repeated waypoint costs nothing.
         """
         target_pos = np.asarray(pos, dtype=np.float64)
         target_quat = np.asarray(quat, dtype=np.float64)
         target_quat = target_quat / np.linalg.norm(target_quat)
-        key = (np.concatenate([target_pos, target_quat]).tobytes(), np.asarray(seeds[0]).tobytes())
+        key = (
+            np.concatenate([target_pos, target_quat]).tobytes(),
+            np.asarray(seeds, dtype=np.float64).tobytes(),
+        )
         if key in self._cache:
+            self._cache.move_to_end(key)
             return self._cache[key]
         best: IKSolution | None = None
         for seed in seeds:
@@ -118,6 +128,8 @@ class ArmIK:
                 best = sol
         assert best is not None
         self._cache[key] = best
+        if len(self._cache) > _CACHE_SIZE:
+            self._cache.popitem(last=False)
         return best
 
     def _solve_from(self, pos: np.ndarray, quat: np.ndarray, seed: np.ndarray) -> IKSolution:

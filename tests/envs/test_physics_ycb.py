@@ -132,3 +132,36 @@ def test_rolling_objects_come_to_rest_or_are_replaced(ycb_root: Path) -> None:
             env.reset(seed=0, options={"object": "005_tomato_soup_can", "pose": off_table})
     finally:
         env.close()
+
+
+#: A heuristic precision plan on 001 chips can lying on its side (the `paper` benchmark's pose 0
+#: of that object): the first IK solution of its pre-grasp puts arm link 4 on the table.
+_ARM_BLOCKED_SEED = 5647595470336639461
+_ARM_BLOCKED_ACTION = {
+    "grasp_type": 0,
+    "palm_pose": np.array([0.642961, 0.034769, 0.670000, 0.354137, 0.336888, 0.631806, 0.601593]),
+    "preshape": np.array(
+        [0.075547, 0.235479, 0.008104, -0.049751, -0.132180, 0.219657, 1.396, 0.754693]
+    ),
+}
+
+
+def test_an_arm_only_collision_at_the_pre_grasp_takes_another_arm_configuration(
+    ycb_root: Path,
+) -> None:
+    # As a collision-free motion planner would, the executor tries the IK restarts for a
+    # configuration whose arm clears the table; the same palm path follows.
+    env = gym.make("GraspType-v0", object_ids=["001_chips_can"], ycb_root=str(ycb_root))
+    try:
+        env.reset(seed=_ARM_BLOCKED_SEED, options={"object": "001_chips_can"})
+        out = env.step(_ARM_BLOCKED_ACTION)[4]
+        assert out["detail"].get("phase") != "pre_grasp", out
+        # without the re-choice (the executor believes there is no arm) the same trial fails there
+        env.reset(seed=_ARM_BLOCKED_SEED, options={"object": "001_chips_can"})
+        executor = env.unwrapped._scene.executor
+        executor._arm_bodies = frozenset()
+        blocked = env.step(_ARM_BLOCKED_ACTION)[4]
+        assert blocked["failure_reason"] == "approach_collision"
+        assert blocked["detail"] == {"phase": "pre_grasp", "contact": "lbr4/link4/table"}
+    finally:
+        env.close()
