@@ -126,7 +126,7 @@ class GraspExecutor:
         self._hand_bodies = frozenset(robot)
         self._arm_bodies = frozenset(model.body(n).id for n in C.ARM_BODIES) if arm else frozenset()
         self._robot_bodies = frozenset(robot) | self._arm_bodies
-        self._scratch = mujoco.MjData(model)  # for testing candidate arm configurations
+        self._scratch: mujoco.MjData | None = None  # for testing arm configurations, on demand
         self._substeps = self.config.substeps(model.opt.timestep)
         self._dt = model.opt.timestep * self._substeps
         self._steps = 0
@@ -172,6 +172,8 @@ class GraspExecutor:
     ) -> Callable[[np.ndarray], bool]:
         """A test of arm configurations at the pre-grasp: robot clear of table and object (in a
         scratch copy of ``data``, which is not touched)."""
+        if self._scratch is None:
+            self._scratch = mujoco.MjData(self.model)
         scratch = self._scratch
 
         def free(arm_target: np.ndarray) -> bool:
