@@ -6,7 +6,7 @@ seeded (the previous waypoint's solution, so the arm never flips branch between 
 home configuration as a restart). The solver works on a private copy of the model, with contacts
 and constraints disabled, so it never touches the simulation's state and its
 ``mj_fwdPosition`` calls compute kinematics only: with collisions left on they cost ~260 µs each
-on 019 pitcher's 32 hulls (the object sits at the origin in the solver's copy), more than half of
+on 019 pitcher's 32 hulls (the object sits at the origin in the solver's copy), about 40 % of
 the env's non-physics time per trial (``docs/performance.md``). The solutions are bit-identical:
 kinematics do not depend on the collision pipeline.
 """
