@@ -159,6 +159,17 @@ def test_bad_kwargs_are_clear() -> None:
         gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], trial={"closee": 1})
     with pytest.raises(ConfigError, match=r"bad physics protocol fields \['dt'\]"):
         gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], physics={"dt": 0.001})
+    with pytest.raises(ConfigError, match=r"physics protocol 'v9' not understood; pass one of"):
+        gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], physics="v9")
+    with pytest.raises(
+        ConfigError, match=r"control_period 0.021 s is not a whole number of physics time steps"
+    ):
+        gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], trial={"control_period": 0.021})
+    # the same controller under either named protocol: 5 or 10 physics steps per update
+    for name, steps in (("v1", 5), ("v0", 10)):
+        env = gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], physics=name)
+        assert env.unwrapped.trial_config.substeps(env.unwrapped.physics.timestep) == steps
+        env.close()
     nested = gym.make(
         "GraspType-v0", object_ids=FAST_OBJECTS[:1], trial={"close": {"timeout": 1.0}}
     )
