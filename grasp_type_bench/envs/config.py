@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -13,7 +13,13 @@ from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.camera_config import CameraConfig
 from grasp_type_bench.sim.executor import TrialConfig
 
-__all__ = ["SPAWN_REGIONS", "camera_config", "spawn_region", "trial_config"]
+__all__ = [
+    "SPAWN_REGIONS",
+    "camera_config",
+    "decomposition_params",
+    "spawn_region",
+    "trial_config",
+]
 
 #: Named spawn regions (see :mod:`grasp_type_bench.sim.constants`).
 SPAWN_REGIONS = {"test": C.SPAWN_TEST, "train": C.SPAWN_TRAIN}
@@ -68,3 +74,29 @@ def camera_config(value: CameraConfig | dict[str, Any] | None) -> CameraConfig:
 def trial_config(value: TrialConfig | dict[str, Any] | None) -> TrialConfig:
     """A :class:`TrialConfig` from None, itself or a dict of its fields (nested dicts allowed)."""
     return coerce_config(TrialConfig, value, "trial")
+
+
+def decomposition_params(
+    coacd: Any, per_object: Mapping[str, Any] | None, object_ids: Sequence[str]
+) -> tuple[Any, dict[str, Any]]:
+    """Convex-decomposition parameters: ``(common, {object_id: override})``. ``coacd`` (a
+    ``CoacdParams`` or a dict of its fields; None: the defaults) holds for every object but those
+    of ``per_object`` (the same forms; a dict's fields replace ``coacd``'s).
+
+    Raises:
+        ConfigError: an unknown field, a bad value, or an id that is not among ``object_ids``.
+    """
+    from grasp_type_bench.objects.decomposition import CoacdParams
+
+    common = coerce_config(CoacdParams, coacd, "coacd")
+    out: dict[str, Any] = {}
+    for oid, value in (per_object or {}).items():
+        if oid not in object_ids:
+            raise ConfigError(
+                f"coacd_per_object names {oid!r}, which is not one of the env's objects "
+                f"{list(object_ids)}"
+            )
+        if isinstance(value, Mapping):
+            value = {**common.to_dict(), **value}
+        out[oid] = coerce_config(CoacdParams, value, f"coacd_per_object[{oid!r}]")
+    return common, out

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import copy
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -12,7 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from grasp_type_bench.envs.actions import action_space, parse_action
-from grasp_type_bench.envs.config import camera_config, trial_config
+from grasp_type_bench.envs.config import camera_config, decomposition_params, trial_config
 from grasp_type_bench.envs.config import spawn_region as _spawn
 from grasp_type_bench.envs.scene_cache import CompiledScene, SceneCache
 from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
@@ -103,6 +103,13 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             new depth image of the scene after the trial; ``"initial"`` the observation
             ``reset`` returned (copied), saving one render per trial for callers that never
             read the terminal observation (the benchmark runner and the data collector).
+        coacd: Convex-decomposition parameters of every dataset object: a
+            :class:`~grasp_type_bench.objects.CoacdParams` or a dict of its fields (None: the
+            defaults). Decompositions are cached per mesh and parameters; each asset's
+            provenance, and so each benchmark record's asset hash, names the parameters used.
+        coacd_per_object: ``{object_id: CoacdParams or dict of fields}`` overrides for some
+            objects (a dict's fields replace those of ``coacd``), e.g. fewer hulls for a mesh
+            that decomposes slowly. Built-in objects are not decomposed and ignore both.
 
     Version history: v0 (2026-12): first release. Before the first tagged release its default
     physics protocol moved from ``"v0"`` (2 ms step) to ``"v1"`` (4 ms step; 2026-12-13); every
@@ -127,6 +134,8 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         ycb_root: str | None = None,
         bigbird_root: str | None = None,
         final_observation: str = "render",
+        coacd: Any = None,
+        coacd_per_object: Mapping[str, Any] | None = None,
     ) -> None:
         from grasp_type_bench.objects import load_object
         from grasp_type_bench.objects import object_set as resolve_set
@@ -155,6 +164,8 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             "ycb_root": ycb_root,
             "bigbird_root": bigbird_root,
             "final_observation": final_observation,
+            "coacd": coacd,
+            "coacd_per_object": dict(coacd_per_object) if coacd_per_object is not None else None,
         }
         self.render_mode = render_mode
         self.object_ids: tuple[str, ...] = (
@@ -170,7 +181,13 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self.trial_config = trial_config(trial)
         self.trial_config.substeps(self.physics.timestep)  # the control period fits the step
         self.arm = bool(arm)
-        self._load = lambda oid: load_object(oid, ycb_root=ycb_root, bigbird_root=bigbird_root)
+        common_coacd, coacd_for = decomposition_params(coacd, coacd_per_object, self.object_ids)
+        self._load = lambda oid: load_object(
+            oid,
+            ycb_root=ycb_root,
+            bigbird_root=bigbird_root,
+            coacd_params=coacd_for.get(oid, common_coacd),
+        )
         # Validate every id up front: a missing dataset fails here, not in the 100th reset.
         self._assets = {oid: self._load(oid) for oid in self.object_ids}
         self._scenes = SceneCache(self.arm, self.physics, self.camera_config, self.trial_config)

@@ -165,6 +165,14 @@ def test_bad_kwargs_are_clear() -> None:
         ConfigError, match=r"control_period 0.021 s is not a whole number of physics time steps"
     ):
         gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], trial={"control_period": 0.021})
+    with pytest.raises(ConfigError, match=r"bad coacd fields \['treshold'\]"):
+        gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], coacd={"treshold": 0.1})
+    with pytest.raises(ConfigError, match=r"coacd_per_object names '006_mustard_bottle', which"):
+        gym.make(
+            "GraspType-v0",
+            object_ids=FAST_OBJECTS[:1],
+            coacd_per_object={"006_mustard_bottle": {"max_convex_hull": 4}},
+        )
     # the same controller under either named protocol: 5 or 10 physics steps per update
     for name, steps in (("v1", 5), ("v0", 10)):
         env = gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], physics=name)

@@ -165,3 +165,33 @@ def test_an_arm_only_collision_at_the_pre_grasp_takes_another_arm_configuration(
         assert blocked["detail"] == {"phase": "pre_grasp", "contact": "lbr4/link4/table"}
     finally:
         env.close()
+
+
+def test_decomposition_parameters_per_object_reach_the_simulated_geometry(
+    ycb_root: Path,
+) -> None:
+    import pickle
+
+    quick = {"max_convex_hull": 2, "mcts_iterations": 5, "mcts_nodes": 4, "resolution": 200}
+    env = gym.make(
+        "GraspType-v0",
+        object_ids=["005_tomato_soup_can", "builtin/mug"],
+        ycb_root=str(ycb_root),
+        coacd={"preprocess_resolution": 10},
+        coacd_per_object={"005_tomato_soup_can": quick},
+    )
+    try:
+        asset = env.unwrapped.object_asset("005_tomato_soup_can")
+        assert 1 <= len(asset.hulls) <= 2
+        params = asset.provenance["coacd_params"]
+        assert params["max_convex_hull"] == 2 and params["preprocess_resolution"] == 10
+        env.reset(seed=0, options={"object": "005_tomato_soup_can"})
+        scene = env.unwrapped._scene
+        body = scene.model.body(C.OBJECT_BODY).id
+        hull_geoms = (scene.model.geom_bodyid == body) & (scene.model.geom_contype != 0)
+        assert int(hull_geoms.sum()) == len(asset.hulls)
+        again = pickle.loads(pickle.dumps(env.unwrapped))
+        assert len(again.object_asset("005_tomato_soup_can").hulls) == len(asset.hulls)
+        again.close()
+    finally:
+        env.close()
