@@ -22,7 +22,7 @@ import numpy as np
 from grasp_type_bench.bench.protocol import BenchmarkProtocol
 from grasp_type_bench.bench.records import RECORD_SCHEMA_VERSION, collect_provenance
 from grasp_type_bench.envs.grasp_type_env import GraspTypeEnv
-from grasp_type_bench.errors import GraspTypeBenchError, SegmentationError
+from grasp_type_bench.errors import GraspTypeBenchError, InvalidActionError, SegmentationError
 from grasp_type_bench.grasp_types import parse_grasp_type
 
 __all__ = ["run_trial"]
@@ -168,7 +168,19 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
         plan = None
     record["planning_time_s"] = time.perf_counter() - t_plan
     if plan is not None:
-        _obs, _reward, _term, _trunc, info = env.step(plan.to_action())
+        try:
+            _obs, _reward, _term, _trunc, info = env.step(plan.to_action())
+        except InvalidActionError as exc:
+            # A plan outside the action space is this planner's failed trial, not the run's end
+            # (e.g. an unbounded ablation of MAP inference sending the palm metres away).
+            record.update(
+                planned_type=plan.grasp_type.label,
+                score=None if plan.score is None else float(plan.score),
+                failure_reason="planning_failed",
+                diagnostics={"plan": dict(plan.diagnostics), "error": str(exc)},
+            )
+            plan = None
+    if plan is not None:
         record.update(
             planned_type=plan.grasp_type.label,
             executed_type=info["executed_type"],
