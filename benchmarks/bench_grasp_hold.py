@@ -35,14 +35,16 @@ import numpy as np  # noqa: E402
 
 from grasp_type_bench.grasp_types import GraspType  # noqa: E402
 from grasp_type_bench.sim import constants as C  # noqa: E402
-from grasp_type_bench.sim.executor import GraspExecutor  # noqa: E402
 from grasp_type_bench.sim.physics import (  # noqa: E402
     DEFAULT_PHYSICS,
     PHYSICS_PROTOCOLS,
     PhysicsProtocol,
 )
-from grasp_type_bench.sim.scene import build_model  # noqa: E402
-from grasp_type_bench.sim.scripted import calibration_cylinder, side_grasp_pose  # noqa: E402
+from grasp_type_bench.sim.scripted import (  # noqa: E402
+    calibration_cylinder,
+    settled_primitive_scene,
+    side_grasp_pose,
+)
 
 HOLD_TIME = 2.0  # [s]
 CREEP_LIMIT = 1e-3  # [m]
@@ -87,15 +89,8 @@ def _hand_object_penetration(
 def run_trial(physics: PhysicsProtocol, mass: float, arm: bool = True) -> dict[str, Any]:
     """One grasp-lift-hold trial; returns the measurements of one table row."""
     obj = calibration_cylinder(mass)  # radius 35 mm, half-height 10 cm
-    model = build_model(obj, arm=arm, physics=physics)
-    data = mujoco.MjData(model)
-    executor = GraspExecutor(model, arm=arm)
-    # scripted.settled_primitive_scene's setup, with the protocol under test: upright cylinder at
-    # (0.6, 0), robot parked, hand open, settled 0.4 s
-    data.joint(C.OBJECT_JOINT).qpos = [0.6, 0.0, C.TABLE_TOP_Z + obj.half_height + 1e-3, 1, 0, 0, 0]
-    executor.driver.park(data)
-    executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
-    mujoco.mj_step(model, data, nstep=round(0.4 / model.opt.timestep))
+    # upright at (0.6, 0), robot parked, hand open, settled, under the protocol under test
+    model, data, executor = settled_primitive_scene(obj, arm=arm, physics=physics)
     center = data.body(C.OBJECT_BODY).xpos.copy()
     pose, preshape = side_grasp_pose(center, radius=obj.size[0], gap=0.01)
     start = time.perf_counter()

@@ -78,7 +78,7 @@ def _setup(obj: Any, arm: bool) -> tuple[mujoco.MjModel, mujoco.MjData, GraspExe
     data.joint(C.OBJECT_JOINT).qpos = [0.6, 0.0, C.TABLE_TOP_Z + rest + 1e-3, 1, 0, 0, 0]
     executor.driver.park(data)
     executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
-    mujoco.mj_step(model, data, nstep=round(0.4 / model.opt.timestep))
+    mujoco.mj_step(model, data, nstep=round(C.SETTLE_TIME / model.opt.timestep))
     return model, data, executor
 
 

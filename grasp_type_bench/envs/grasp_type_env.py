@@ -25,7 +25,7 @@ from grasp_type_bench.sim.poses import matrix_to_pose
 __all__ = ["GraspTypeEnv"]
 
 #: Simulated time the object is left to settle on the table after being placed [s].
-SETTLE_TIME = 0.4
+SETTLE_TIME = C.SETTLE_TIME
 #: Objects still moving (rolling cans, markers) get up to this long in total [s]...
 MAX_SETTLE_TIME = 1.5
 #: ...below this speed they count as at rest [m/s]...

@@ -130,6 +130,8 @@ PRESHAPE_PLANNING_LIMITS: np.ndarray = _planning_limits()
 #: Table (paper scene, REFERENCE.md §3): top 0.59 m above the floor, 0.61 m deep (along world x,
 #: away from the robot) and 0.9125 m wide (along world y).
 TABLE_TOP_Z = 0.59
+#: Simulated time a placed object is left to settle on the table (env reset, scripted scenes) [s].
+SETTLE_TIME = 0.4
 TABLE_SIZE = (0.61, 0.9125)
 TABLE_CENTER_XY = (0.65, 0.0)
 

@@ -7,6 +7,7 @@ import numpy as np
 
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.executor import GraspExecutor
+from grasp_type_bench.sim.physics import DEFAULT_PHYSICS, PhysicsProtocol
 from grasp_type_bench.sim.primitives import PrimitiveObject
 from grasp_type_bench.sim.scene import build_model
 
@@ -67,15 +68,19 @@ def calibration_cylinder(mass: float = 0.5) -> PrimitiveObject:
 
 
 def settled_primitive_scene(
-    obj: PrimitiveObject, arm: bool = True, xy: tuple[float, float] = (0.6, 0.0)
+    obj: PrimitiveObject,
+    arm: bool = True,
+    xy: tuple[float, float] = (0.6, 0.0),
+    physics: PhysicsProtocol = DEFAULT_PHYSICS,
 ) -> tuple[mujoco.MjModel, mujoco.MjData, GraspExecutor]:
-    """Compile a scene with ``obj`` standing at ``xy`` [m], robot parked, and let it settle."""
-    model = build_model(obj, arm=arm)
+    """Compile a scene with ``obj`` standing at ``xy`` [m] under ``physics``, robot parked and
+    hand open, and let it settle for :data:`~grasp_type_bench.sim.constants.SETTLE_TIME`."""
+    model = build_model(obj, arm=arm, physics=physics)
     data = mujoco.MjData(model)
     executor = GraspExecutor(model, arm=arm)
     z = C.TABLE_TOP_Z + obj.half_height + 1e-3
     data.joint(C.OBJECT_JOINT).qpos = [xy[0], xy[1], z, 1.0, 0.0, 0.0, 0.0]
     executor.driver.park(data)
     executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
-    mujoco.mj_step(model, data, nstep=round(0.4 / model.opt.timestep))  # 0.4 s
+    mujoco.mj_step(model, data, nstep=round(C.SETTLE_TIME / model.opt.timestep))
     return model, data, executor
