@@ -168,26 +168,26 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
         plan = None
     record["planning_time_s"] = time.perf_counter() - t_plan
     if plan is not None:
+        record.update(
+            planned_type=plan.grasp_type.label,
+            score=None if plan.score is None else float(plan.score),
+        )
         try:
             _obs, _reward, _term, _trunc, info = env.step(plan.to_action())
         except InvalidActionError as exc:
             # A plan outside the action space is this planner's failed trial, not the run's end
             # (e.g. an unbounded ablation of MAP inference sending the palm metres away).
             record.update(
-                planned_type=plan.grasp_type.label,
-                score=None if plan.score is None else float(plan.score),
                 failure_reason="planning_failed",
                 diagnostics={"plan": dict(plan.diagnostics), "error": str(exc)},
             )
             plan = None
     if plan is not None:
         record.update(
-            planned_type=plan.grasp_type.label,
             executed_type=info["executed_type"],
             lift_success=bool(info["lift_success"]),
             in_hand=bool(info["in_hand"]),
             type_match=info["executed_type"] == requested.label,
-            score=None if plan.score is None else float(plan.score),
             sim_time_s=float(info["sim_time"]),
             diagnostics={
                 "plan": dict(plan.diagnostics),
