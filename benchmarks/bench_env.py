@@ -4,7 +4,8 @@ For GraspType-v0 (arm) and GraspTypeFloating-v0 (floating hand), on the built-in
 convex geom, primitive-like) and on the CoACD-decomposed YCB 006 mustard bottle and 019 pitcher
 (needs ``GRASP_TYPE_BENCH_YCB``), each trial is one ``reset`` (object standing upright at a random
 spot of a 10 x 20 cm patch, settle, park, depth render) plus one ``step`` with a scripted power side
-grasp computed from the true pose (as in the env tests), which reaches the close and lift phases.
+grasp computed from the true pose (``grasp_type_bench.envs.scripted``, as in the env tests),
+which reaches the close and lift phases.
 
 Reported per configuration (best of ``--repeats`` blocks of ``--trials`` trials):
 
@@ -48,9 +49,8 @@ import numpy as np  # noqa: E402
 
 import grasp_type_bench  # noqa: E402, F401  (registers the envs)
 from grasp_type_bench.configs import coerce_config  # noqa: E402
-from grasp_type_bench.sim import constants as C  # noqa: E402
+from grasp_type_bench.envs.scripted import power_side_action, upright_pose  # noqa: E402
 from grasp_type_bench.sim.executor import TrialConfig  # noqa: E402
-from grasp_type_bench.sim.scripted import side_grasp_pose  # noqa: E402
 
 #: Object positions [m]: where the scripted side grasp is reachable for every object.
 PATCH = ((0.58, 0.64), (-0.05, 0.05))
@@ -78,27 +78,6 @@ class StepTimer:
 
     def __exit__(self, *exc: object) -> None:
         mujoco.mj_step = self._orig
-
-
-# --- scripted actions (copied from tests/envs/env_helpers.py: benchmarks do not import tests)
-def upright_pose(env: Any, object_id: str, xy: tuple[float, float]) -> np.ndarray:
-    """World pose standing the object on its mesh base (mesh z up) at ``xy`` [m]."""
-    asset = env.unwrapped._assets[object_id]
-    pose = np.eye(4)
-    pose[:3, 3] = [xy[0], xy[1], C.TABLE_TOP_Z + 0.001 - float(asset.vertices[:, 2].min())]
-    return pose
-
-
-def power_side_action(env: Any, info: dict[str, Any], thumb_rotation: float = 0.9) -> dict:
-    """Scripted power side grasp on the object of ``info`` (from its true pose)."""
-    pose = np.asarray(info["object_pose"])
-    verts = env.unwrapped._assets[info["object_id"]].vertices @ pose[:3, :3].T + pose[:3, 3]
-    lo, hi = verts.min(axis=0), verts.max(axis=0)
-    centre = (lo + hi) / 2.0
-    centre[2] = min(centre[2], C.TABLE_TOP_Z + 0.08)
-    palm, preshape = side_grasp_pose(centre, radius=(hi - lo)[0] / 2.0, gap=0.01)
-    preshape[6] = thumb_rotation
-    return {"grasp_type": 1, "palm_pose": palm, "preshape": preshape}
 
 
 def run_block(
