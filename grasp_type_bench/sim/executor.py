@@ -130,6 +130,12 @@ class GraspExecutor:
         self._substeps = self.config.substeps(model.opt.timestep)
         self._dt = model.opt.timestep * self._substeps
         self._steps = 0
+        #: Called as ``observer(data, phase)`` after the pre-grasp placement and after every
+        #: control period of a trial when set (``phase``: ``"pre_grasp"``, ``"approach"``,
+        #: ``"close"``, ``"lift"``, ``"hold"``), e.g. to record frames. It must not change
+        #: ``data``. None (default): no calls.
+        self.observer: Callable[[mujoco.MjData, str], None] | None = None
+        self._phase = "pre_grasp"
 
     # ---------------------------------------------------------------- helpers
     def hand_targets(self, preshape: np.ndarray) -> np.ndarray:
@@ -151,6 +157,14 @@ class GraspExecutor:
         bad = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
         if bad > 0 or not np.isfinite(data.qpos).all():
             raise SimUnstable("physics diverged (bad qacc / non-finite state)")
+        if self.observer is not None:
+            self.observer(data, self._phase)
+
+    def _enter(self, data: mujoco.MjData, phase: str) -> None:
+        """Start a trial phase (tells the observer, if any, at the pre-grasp)."""
+        self._phase = phase
+        if phase == "pre_grasp" and self.observer is not None:
+            self.observer(data, phase)
 
     def _robot_touches_world(
         self, data: mujoco.MjData, bodies: frozenset[int] | None = None
@@ -218,6 +232,7 @@ class GraspExecutor:
     ) -> TrialOutcome:
         """Run one trial from the current (settled) state. Never raises for physics failures."""
         self._steps = 0
+        self._phase = "pre_grasp"
         planned = grasp_type.label
         rest_z = float(data.xpos[self._object][2])
         try:
@@ -295,7 +310,10 @@ class GraspExecutor:
                 planned, FailureReason.APPROACH_COLLISION, phase="pre_grasp", contact=hit
             )
 
+        self._enter(data, "pre_grasp")
+
         # 2. straight-line approach; any robot contact with table or object fails the trial
+        self._enter(data, "approach")
         segments = len(app_targets) - 1
         n = max(1, round(cfg.approach_time / self._dt / segments))
         for s in range(segments):
@@ -316,6 +334,7 @@ class GraspExecutor:
                 )
 
         # 3. close with the type's controller, then stiffen
+        self._enter(data, "close")
         closer = FingerCloser(grasp_type, hand, self._limits, cfg.close, self._dt)
         for _ in range(max(1, round(cfg.close.timeout / self._dt))):
             targets16 = closer.update(data.qpos[self._hand_q], data.qvel[self._hand_v])
@@ -331,7 +350,9 @@ class GraspExecutor:
         in_palm_closed = self._object_in_palm(data)
 
         # 4. lift and hold
+        self._enter(data, "lift")
         self._move(data, lift_targets, cfg.lift_time)
+        self._enter(data, "hold")
         for _ in range(max(1, round(cfg.hold_time / self._dt))):
             self._chunk(data)
 
