@@ -51,6 +51,8 @@ __all__ = [
     "register_protocol",
 ]
 
+#: Object placements of the test poses (the env's ``placement`` values).
+PLACEMENTS: tuple[str, ...] = ("upright", "resting")
 _POSE_TAG = 1
 _PLANNER_TAG = 2
 
@@ -135,6 +137,9 @@ class BenchmarkProtocol:
             with the defaults), so equal settings give equal hashes.
         camera: The env's camera, a dict of
             :class:`~grasp_type_bench.sim.camera_config.CameraConfig` fields; None: defaults.
+        placement: How test objects stand: ``"upright"`` (the authors' placement: roll =
+            pitch = 0, random yaw) or ``"resting"`` (a random stable resting pose, often on the
+            object's side), as the env's ``placement`` argument.
     """
 
     name: str
@@ -145,11 +150,12 @@ class BenchmarkProtocol:
     grasp_types: tuple[str, ...] = ("precision", "power")
     trials_per_cell: int = 1
     base_seed: int = 0
-    physics_protocol: str = "v1"
+    physics_protocol: str = "v2"
     env_id: str = "GraspType-v0"
     spawn_region: SpawnRegion = dataclasses.field(default_factory=SpawnRegion)
     trial: Mapping[str, Any] | None = None
     camera: Mapping[str, Any] | None = None
+    placement: str = "upright"
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -180,6 +186,10 @@ class BenchmarkProtocol:
         if not isinstance(self.spawn_region, SpawnRegion):
             raise ConfigError(
                 f"protocol spawn_region must be a SpawnRegion, got {self.spawn_region!r}"
+            )
+        if self.placement not in PLACEMENTS:
+            raise ConfigError(
+                f"protocol placement must be one of {list(PLACEMENTS)}, got {self.placement!r}"
             )
         object.__setattr__(self, "trial", _complete("trial", self.trial))
         object.__setattr__(self, "camera", _complete("camera", self.camera))
@@ -300,20 +310,31 @@ def get_protocol(name: str) -> BenchmarkProtocol:
         ) from None
 
 
-#: The paper's real-robot study (Sec. IV-B): 8 objects × 5 poses × {precision, power}, one trial
-#: per cell, every planner on the same poses (3 planners × 2 types × 40 = 240 trials).
+#: The paper's real-robot study (Sec. IV-B) as the authors set it up: 8 objects × 5 poses ×
+#: {precision, power}, one trial per cell, every planner on the same poses (3 planners × 2 types ×
+#: 40 = 240 trials); objects upright with a random yaw, the camera beside the robot
+#: (docs/benchmark.md says where each choice comes from).
 PAPER = register_protocol(
-    BenchmarkProtocol(name="paper", version=3, object_set="paper", base_seed=2019)
+    BenchmarkProtocol(name="paper", version=4, object_set="paper", base_seed=2019)
 )
-#: The same on the built-in stand-ins of the paper objects (no dataset needed).
+#: The same trials with the floating hand: planners scored without the arm's reach.
+PAPER_FLOATING = register_protocol(
+    dataclasses.replace(PAPER, name="paper-floating", env_id="GraspTypeFloating-v0")
+)
+#: The harder variant: objects in random stable resting poses (often on their side), as the
+#: benchmark placed them before version 4.
+PAPER_RESTING = register_protocol(
+    dataclasses.replace(PAPER, name="paper-resting", placement="resting")
+)
+#: The paper protocol on the built-in stand-ins of the paper objects (no dataset needed).
 PAPER_BUILTIN = register_protocol(
-    BenchmarkProtocol(name="paper-builtin", version=3, object_set="builtin-paper", base_seed=2019)
+    dataclasses.replace(PAPER, name="paper-builtin", object_set="builtin-paper")
 )
 #: Two objects × one pose: for tests and smoke runs.
 SMOKE = register_protocol(
     BenchmarkProtocol(
         name="smoke",
-        version=3,
+        version=4,
         object_ids=("builtin/mustard_bottle", "builtin/chips_can"),
         poses_per_object=1,
         base_seed=7,

@@ -39,6 +39,7 @@ RECORD_SCHEMA_VERSION = 1
 FAILURE_REASONS: tuple[str, ...] = (
     "none",
     "unreachable",
+    "pregrasp_collision",
     "approach_collision",
     "no_contact",
     "lift_failed",

@@ -48,6 +48,7 @@ def _env_kwargs(protocol: BenchmarkProtocol) -> dict[str, Any]:
         "physics": protocol.physics_protocol,
         "trial": dict(protocol.trial or {}),
         "camera": dict(protocol.camera or {}),
+        "placement": protocol.placement,
     }
 
 

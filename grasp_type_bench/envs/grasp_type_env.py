@@ -32,6 +32,8 @@ MAX_SETTLE_TIME = 1.5
 SETTLED_SPEED = 0.05
 #: ...and a seeded placement that never comes to rest is re-drawn (from the same rng) this often.
 PLACEMENT_ATTEMPTS = 5
+#: Valid ``placement`` values (see :class:`GraspTypeEnv`).
+PLACEMENTS: tuple[str, ...] = ("upright", "resting")
 #: Valid ``final_observation`` values (see :class:`GraspTypeEnv`).
 FINAL_OBSERVATIONS: tuple[str, ...] = ("render", "initial")
 
@@ -79,8 +81,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
     true pose (for analysis only, not for planners).
 
     **Randomisation** (all from ``reset(seed=...)``): object (uniform over ``object_ids``), its
-    resting pose (by stable-pose probability), position (uniform in the spawn region) and yaw
-    (uniform). ``options={"object": id, "pose": (4, 4) world pose or {"xy": (x, y), "yaw": rad,
+    pose (upright, or with ``placement="resting"`` a resting pose by its stable-pose
+    probability), position (uniform in the spawn region) and yaw (uniform).
+    ``options={"object": id, "pose": (4, 4) world pose or {"xy": (x, y), "yaw": rad,
     "resting_index": k}}`` overrides them. The object is left to settle (0.4 s, up to 1.5 s while it
     still moves, e.g. a rolling can); a seeded placement that does not come to rest on the table is
     re-drawn from the same generator (up to 5 times, ``info["spawn"]["placement_attempts"]``); an
@@ -90,6 +93,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         object_set: Named object set (``grasp-type-bench objects`` lists them).
         object_ids: Explicit object ids (overrides ``object_set``).
         spawn_region: ``"test"`` (0.4 x 0.4 m), ``"train"`` or ``[[x0, x1], [y0, y1]]`` [m].
+        placement: ``"upright"`` (default): the object stands as its mesh frame stands
+            (roll = pitch = 0; the authors' test placement), with a random yaw
+            (:meth:`~grasp_type_bench.objects.ObjectAsset.upright_pose` gives the rule for
+            meshes that would topple). ``"resting"``: a stable resting pose drawn by its
+            probability (objects often lie on their side: a harder variant).
         camera: Dict of :class:`~grasp_type_bench.sim.camera_config.CameraConfig` fields.
         physics: A named physics protocol (``"v1"``, the default, or ``"v0"``; see
             :data:`~grasp_type_bench.sim.physics.PHYSICS_PROTOCOLS`) or a dict of
@@ -126,8 +134,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         object_set: str = "builtin-paper",
         object_ids: Sequence[str] | None = None,
         spawn_region: str | Sequence[Sequence[float]] | None = "test",
+        placement: str = "upright",
         camera: CameraConfig | dict[str, Any] | None = None,
-        physics: PhysicsProtocol | dict[str, Any] | str | None = "v1",
+        physics: PhysicsProtocol | dict[str, Any] | str | None = "v2",
         trial: TrialConfig | dict[str, Any] | None = None,
         render_mode: str | None = None,
         arm: bool = True,
@@ -145,6 +154,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
                 f"render_mode {render_mode!r} unsupported; valid: None, "
                 f"{self.metadata['render_modes']}"
             )
+        if placement not in PLACEMENTS:
+            raise ConfigError(f"placement {placement!r} unsupported; valid: {list(PLACEMENTS)}")
+        self.placement = placement
         if final_observation not in FINAL_OBSERVATIONS:
             raise ConfigError(
                 f"final_observation {final_observation!r} unsupported; valid: "
@@ -156,6 +168,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             "object_set": object_set,
             "object_ids": list(object_ids) if object_ids is not None else None,
             "spawn_region": spawn_region,
+            "placement": placement,
             "camera": camera,
             "physics": physics,
             "trial": trial,
@@ -219,14 +232,20 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         pose_opt = pose_opt or {}
         rng = self.np_random
         probs = np.asarray(asset.resting_probabilities, dtype=np.float64)
+        how: dict[str, Any] = {"source": "seed"}
         if "resting_index" in pose_opt:
             k = int(pose_opt["resting_index"])
             if not 0 <= k < len(probs):
                 raise ConfigError(
                     f"resting_index {k} out of range: object has {len(probs)} resting poses"
                 )
+            rest, how["resting_index"] = np.asarray(asset.resting_poses[k]), k
+        elif self.placement == "upright":
+            rest, how["upright_rule"] = asset.upright_pose()
+            rest = np.asarray(rest)
         else:
             k = int(rng.choice(len(probs), p=probs / probs.sum()))
+            rest, how["resting_index"] = np.asarray(asset.resting_poses[k]), k
         if "xy" in pose_opt:
             x, y = (float(v) for v in pose_opt["xy"])
         else:
@@ -237,12 +256,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         cos, sin = np.cos(yaw), np.sin(yaw)
         place[:3, :3] = [[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]]
         place[:3, 3] = [x, y, C.TABLE_TOP_Z + 0.001]  # 1 mm drop: never start in penetration
-        return place @ np.asarray(asset.resting_poses[k]), {
-            "source": "seed",
-            "resting_index": k,
-            "xy": [x, y],
-            "yaw": yaw,
-        }
+        return place @ rest, {**how, "xy": [x, y], "yaw": yaw}
 
     def _settle(self, scene: CompiledScene, object_pose: np.ndarray) -> str | None:
         """Place the object and let it come to rest; None when it did, else what went wrong."""

@@ -95,10 +95,10 @@ def data_protocol(env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]
     """Everything about the env that changes the collected data, as a JSON-serialisable dict.
 
     Covers the env id, the physics protocol (its settings and hash), the camera, the trial
-    settings (timing, thresholds, closing controller, type rule), the spawn region and whether
-    the hand is on the arm. Not the objects (stored per trial) and not the sampler settings
-    (recorded in the collection manifest): a model trained on this data is valid in any env
-    with the same protocol.
+    settings (timing, thresholds, closing controller, type rule), the spawn region, the object
+    placement (upright or resting) and whether the hand is on the arm. Not the objects (stored
+    per trial) and not the sampler settings (recorded in the collection manifest): a model
+    trained on this data is valid in any env with the same protocol.
 
     Args:
         env_kwargs: ``GraspType-v0`` keyword arguments (``spawn_region``, ``camera``,
@@ -117,6 +117,7 @@ def data_protocol(env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]
         "camera": jsonable(camera_config(kw.get("camera"))),
         "trial": jsonable(trial_config(kw.get("trial"))),
         "spawn_region": spawn_region(kw.get("spawn_region", "test")).to_list(),
+        "placement": str(kw.get("placement", "upright")),
         "arm": arm,
     }
 
@@ -132,8 +133,9 @@ def execution_protocol(env_kwargs: Mapping[str, Any] | None = None) -> dict[str,
 
 
 def without_spawn_region(protocol: Mapping[str, Any]) -> dict[str, Any]:
-    """A :func:`data_protocol` dict (e.g. a collection manifest's) reduced to its execution part."""
-    return {k: v for k, v in protocol.items() if k != "spawn_region"}
+    """A :func:`data_protocol` dict (e.g. a collection manifest's) reduced to its execution part
+    (without where and how objects are placed)."""
+    return {k: v for k, v in protocol.items() if k not in ("spawn_region", "placement")}
 
 
 def protocol_differences(

@@ -97,6 +97,15 @@ class ObjectAsset:
         lo, hi = self.bounds
         return hi - lo
 
+    def upright_pose(self) -> tuple[np.ndarray, str]:
+        """The object standing as its mesh frame stands, on a plane at z = 0, and the rule that
+        chose it (:func:`grasp_type_bench.objects.poses.upright_pose`); same convention as
+        :attr:`resting_poses`."""
+        from grasp_type_bench.objects.poses import upright_pose
+
+        support = np.vstack([v for v, _ in self.hulls])
+        return upright_pose(support, self.center_of_mass, self.resting_poses)
+
     @property
     def name_prefix(self) -> str:
         """Prefix of the mesh names this asset adds to a spec (``object_<sanitised id>``)."""

@@ -19,7 +19,15 @@ from grasp_type_bench.errors import ConfigError
 if TYPE_CHECKING:
     from grasp_type_bench.objects.asset import ObjectAsset
 
-__all__ = ["MAX_POSES", "MIN_PROBABILITY", "resting_poses", "sample_object_pose"]
+__all__ = [
+    "MAX_POSES",
+    "MIN_PROBABILITY",
+    "SUPPORT_BAND",
+    "UPRIGHT_TILT_MAX",
+    "resting_poses",
+    "sample_object_pose",
+    "upright_pose",
+]
 
 #: Resting poses rarer than this are dropped.
 MIN_PROBABILITY = 0.02
@@ -58,6 +66,66 @@ def resting_poses(
         poses.append(pose)
     p = np.asarray(probs, np.float64)[keep]
     return np.stack(poses), p / p.sum()
+
+
+#: Hull points within this of the lowest one form the upright support polygon [m].
+SUPPORT_BAND = 0.002
+#: A resting pose within this tilt of the mesh frame's upright counts as upright [deg].
+UPRIGHT_TILT_MAX = 10.0
+
+
+def _com_over_support(points: np.ndarray, com_xy: np.ndarray) -> bool:
+    """Whether ``com_xy`` lies inside the convex hull of the 2-D support ``points``."""
+    from scipy.spatial import ConvexHull, Delaunay, QhullError
+
+    if len(points) < 3:
+        return False
+    try:
+        hull = points[ConvexHull(points).vertices]
+        return bool(Delaunay(hull).find_simplex(com_xy) >= 0)
+    except QhullError:  # collinear support (a knife edge): not a stable rest
+        return False
+
+
+def upright_pose(
+    hull_points: np.ndarray,
+    center_mass: np.ndarray,
+    rest_poses: np.ndarray,
+) -> tuple[np.ndarray, str]:
+    """The object standing as its mesh frame stands (roll = pitch = 0), on the plane z = 0.
+
+    The authors' test placement (Lu & Hermans 2019, their Gazebo client): the object upright, as
+    the dataset's mesh frame stands it, with only the yaw random. The rule, in order:
+
+    1. ``"resting"``: a resting pose within :data:`UPRIGHT_TILT_MAX` of upright exists (the mesh
+       stands on a hull face): use it, so the object starts exactly at rest.
+    2. ``"mesh"``: the mesh frame itself, lowest hull point on the plane, when the centre of mass
+       lies over the support polygon (hull points within :data:`SUPPORT_BAND` of the lowest).
+    3. ``"nearest_resting"``: otherwise (the mesh would topple) the resting pose whose up axis
+       is nearest to the mesh's.
+
+    Args:
+        hull_points: (N, 3) support geometry points in the mesh frame [m].
+        center_mass: (3,) centre of mass in the mesh frame [m].
+        rest_poses: (K, 4, 4) the object's resting poses (:func:`resting_poses`).
+
+    Returns:
+        (4, 4) pose in the convention of :func:`resting_poses`, and the rule that chose it.
+    """
+    pts = np.asarray(hull_points, dtype=np.float64)
+    com = np.asarray(center_mass, dtype=np.float64)
+    rest = np.asarray(rest_poses, dtype=np.float64)
+    cos_up = rest[:, 2, 2]  # world z of the mesh's z axis in each resting pose
+    best = int(np.argmax(cos_up))
+    if cos_up[best] >= np.cos(np.radians(UPRIGHT_TILT_MAX)):
+        return rest[best].copy(), "resting"
+    zmin = float(pts[:, 2].min())
+    support = pts[pts[:, 2] <= zmin + SUPPORT_BAND, :2]
+    if _com_over_support(support, com[:2]):
+        pose = np.eye(4)
+        pose[:3, 3] = [-com[0], -com[1], -zmin]
+        return pose, "mesh"
+    return rest[best].copy(), "nearest_resting"
 
 
 def _yaw(angle: float) -> np.ndarray:

@@ -17,7 +17,9 @@ class CameraConfig:
     """A pinhole depth camera placed by position and look-at target.
 
     Attributes:
-        position: Camera centre in the world [m]. Default: across the table from the robot.
+        position: Camera centre in the world [m]. Default: beside the robot, about 90° from
+            its approach direction, looking along the table's width (the authors' setup:
+            their box-face pruning implies it; docs/robot.md).
         target: Point the optical axis passes through [m].
         width: Image width [px] (Kinect v2 depth: 512).
         height: Image height [px] (Kinect v2 depth: 424).
@@ -26,7 +28,7 @@ class CameraConfig:
         max_range: Farthest valid depth [m] (Kinect v2: 4.5); farther returns read 0.
     """
 
-    position: tuple[float, float, float] = (1.3, 0.0, 1.55)
+    position: tuple[float, float, float] = (0.65, -1.1, 1.35)
     target: tuple[float, float, float] = (0.65, 0.0, 0.62)
     width: int = 512
     height: int = 424

@@ -2,103 +2,33 @@
 
 The trial runs the physics in chunks of one control period (``mj_step(m, d, nstep=k)`` with
 ``k = control_period / timestep``) between control updates, so Python does not run every physics
-step (FINDINGS.md). The period is in seconds, so the controller's timing does not change with the
-physics protocol's time step.
+step (docs/performance.md). The period is in seconds, so the controller's timing does not change
+with the physics protocol's time step.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
-from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.sim import constants as C
-from grasp_type_bench.sim.contacts import ContactReader, TypeRule, classify_grasp, link_class
+from grasp_type_bench.sim.collisions import RobotContact, RobotWorldContacts
+from grasp_type_bench.sim.contacts import ContactReader, classify_grasp, link_class
 from grasp_type_bench.sim.driver import ArmDriver, FloatingDriver, RobotDriver
-from grasp_type_bench.sim.hand_control import CloseConfig, FingerCloser
+from grasp_type_bench.sim.hand_control import FingerCloser
+from grasp_type_bench.sim.motion import path_point, profile
 from grasp_type_bench.sim.outcome import FailureReason, TrialOutcome
 from grasp_type_bench.sim.poses import pose_to_matrix
+from grasp_type_bench.sim.trial_config import TrialConfig
 
 __all__ = ["GraspExecutor", "TrialConfig"]
 
 
 class SimUnstable(Exception):
     """Internal: the physics diverged during a trial."""
-
-
-@dataclass(frozen=True)
-class TrialConfig:
-    """Timing and thresholds of a trial.
-
-    Attributes:
-        control_period: Time between control updates [s]; a whole number of physics time steps
-            (:meth:`substeps`).
-        backoff: Pre-grasp distance behind the grasp pose along the approach axis [m].
-        approach_time: Duration of the straight-line approach [s].
-        approach_waypoints: IK waypoints on the approach line.
-        settle_time: Pause after the approach and after the lift for the arm to converge [s].
-        stiffen_time: Time after the close with the stiffened targets, before the contact check
-            and the lift [s].
-        lift_height: Lift distance [m] (paper: 15 cm).
-        lift_time: Duration of the lift [s].
-        lift_waypoints: IK waypoints on the lift line.
-        hold_time: Hold at the top before judging [s].
-        success_rise: Rise over the rest height that counts as lifted [m] (paper code: 5 cm).
-        in_hand_slip: Largest object motion relative to the palm for ``in_hand`` [m].
-        close: Closing-controller parameters.
-        type_rule: Executed-type thresholds.
-    """
-
-    control_period: float = 0.02
-    backoff: float = 0.1
-    approach_time: float = 0.5
-    approach_waypoints: int = 5
-    settle_time: float = 0.1
-    stiffen_time: float = 0.2
-    lift_height: float = 0.15
-    lift_time: float = 0.6
-    lift_waypoints: int = 5
-    hold_time: float = 0.3
-    success_rise: float = 0.05
-    in_hand_slip: float = 0.03
-    close: CloseConfig = field(default_factory=CloseConfig)
-    type_rule: TypeRule = field(default_factory=TypeRule)
-
-    def __post_init__(self) -> None:
-        if self.approach_waypoints < 1 or self.lift_waypoints < 1:
-            raise ConfigError(
-                "TrialConfig.approach_waypoints and lift_waypoints must be >= 1, got "
-                f"{self.approach_waypoints!r} and {self.lift_waypoints!r}"
-            )
-        for name in (
-            "control_period",
-            "backoff",
-            "approach_time",
-            "stiffen_time",
-            "lift_height",
-            "lift_time",
-            "success_rise",
-        ):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"TrialConfig.{name} must be > 0, got {getattr(self, name)!r}")
-
-    def substeps(self, timestep: float) -> int:
-        """Physics steps per control update at ``timestep`` [s].
-
-        Raises:
-            ConfigError: ``control_period`` is not a whole number (>= 1) of time steps.
-        """
-        steps = round(self.control_period / timestep)
-        if steps < 1 or abs(steps * timestep - self.control_period) > 1e-9:
-            raise ConfigError(
-                f"TrialConfig.control_period {self.control_period!r} s is not a whole number of "
-                f"physics time steps ({timestep!r} s); use a multiple of the time step"
-            )
-        return steps
 
 
 class GraspExecutor:
@@ -115,6 +45,7 @@ class GraspExecutor:
         self.config = config or TrialConfig()
         self.driver: RobotDriver = ArmDriver(model) if arm else FloatingDriver(model)
         self._contacts = ContactReader(model)
+        self._world = RobotWorldContacts(model, arm)
         self._hand_q = np.array([model.joint(j).qposadr[0] for j in C.HAND_JOINTS])
         self._hand_v = np.array([model.joint(j).dofadr[0] for j in C.HAND_JOINTS])
         self._hand_act = np.array([model.actuator(a).id for a in C.HAND_ACTUATORS])
@@ -122,14 +53,12 @@ class GraspExecutor:
         self._object = model.body(C.OBJECT_BODY).id
         self._table = model.body(C.TABLE_BODY).id
         self._palm_site = model.site(C.PALM_SITE).id
-        robot = [model.body(n).id for n in (*C.HAND_BODIES, C.HAND_ROOT_BODY)]
-        self._hand_bodies = frozenset(robot)
-        self._arm_bodies = frozenset(model.body(n).id for n in C.ARM_BODIES) if arm else frozenset()
-        self._robot_bodies = frozenset(robot) | self._arm_bodies
+        self._arm = bool(arm)
         self._scratch: mujoco.MjData | None = None  # for testing arm configurations, on demand
         self._substeps = self.config.substeps(model.opt.timestep)
         self._dt = model.opt.timestep * self._substeps
         self._steps = 0
+        self._rest_z = 0.0
         #: Called as ``observer(data, phase)`` after the pre-grasp placement and after every
         #: control period of a trial when set (``phase``: ``"pre_grasp"``, ``"approach"``,
         #: ``"close"``, ``"lift"``, ``"hold"``), e.g. to record frames. It must not change
@@ -166,36 +95,42 @@ class GraspExecutor:
         if phase == "pre_grasp" and self.observer is not None:
             self.observer(data, phase)
 
-    def _robot_touches_world(
-        self, data: mujoco.MjData, bodies: frozenset[int] | None = None
-    ) -> str | None:
-        """``"robot_body/other_body"`` of a contact of ``bodies`` (default: the robot's) with the
-        object or table, else None."""
-        mine = self._robot_bodies if bodies is None else bodies
-        body_of = self.model.geom_bodyid
-        for i in range(data.ncon):
-            b1 = int(body_of[data.contact[i].geom1])
-            b2 = int(body_of[data.contact[i].geom2])
-            for a, b in ((b1, b2), (b2, b1)):
-                if a in mine and (b == self._object or b == self._table):
-                    return f"{self.model.body(a).name}/{self.model.body(b).name}"
+    def approach_violation(self, data: mujoco.MjData, remaining: float) -> RobotContact | None:
+        """The contact that fails the approach with ``remaining`` [m] of it left, or None.
+
+        Arm contact with the table or the object always fails; hand-table contact deeper than
+        ``table_penetration_max``; hand-object contact with more than ``grazing_distance`` of
+        the approach left (closer, touching the object is part of grasping it).
+        """
+        cfg = self.config
+        for c in self._world.scan(data):
+            if c.part == "arm":
+                return c
+            if c.other == "table" and c.depth > cfg.table_penetration_max:
+                return c
+            if c.other == "object" and remaining > cfg.grazing_distance + 1e-9:
+                return c
         return None
+
+    def _place(self, data: mujoco.MjData, arm_target: np.ndarray, hand: np.ndarray) -> None:
+        """The robot at rest at a configuration, with the hand in its preshape (forward pass)."""
+        self.driver.teleport(data, arm_target)
+        self.set_hand(data, hand, teleport=True)
+        mujoco.mj_forward(self.model, data)
 
     def _collision_free(
         self, data: mujoco.MjData, hand: np.ndarray
     ) -> Callable[[np.ndarray], bool]:
-        """A test of arm configurations at the pre-grasp: robot clear of table and object (in a
-        scratch copy of ``data``, which is not touched)."""
+        """A test of arm configurations at the pre-grasp: no contact that fails the approach (in
+        a scratch copy of ``data``, which is not touched)."""
         if self._scratch is None:
             self._scratch = mujoco.MjData(self.model)
         scratch = self._scratch
 
         def free(arm_target: np.ndarray) -> bool:
             mujoco.mj_copyData(scratch, self.model, data)
-            self.driver.teleport(scratch, arm_target)
-            self.set_hand(scratch, hand, teleport=True)
-            mujoco.mj_forward(self.model, scratch)
-            return self._robot_touches_world(scratch) is None
+            self._place(scratch, arm_target, hand)
+            return self.approach_violation(scratch, self.config.backoff) is None
 
         return free
 
@@ -211,16 +146,39 @@ class GraspExecutor:
         rot = data.site_xmat[self._palm_site].reshape(3, 3)
         return np.asarray(rot.T @ (data.xpos[self._object] - data.site_xpos[self._palm_site]))
 
-    def _move(self, data: mujoco.MjData, targets: list[np.ndarray], duration: float) -> None:
-        """Follow targets (first = current) in equal time slices, then settle."""
-        segments = len(targets) - 1
-        n = max(1, round(duration / self._dt / max(segments, 1)))
-        for s in range(segments):
-            for k in range(1, n + 1):
-                self.driver.command(data, targets[s], targets[s + 1], k / n)
-                self._chunk(data)
-        for _ in range(max(1, round(self.config.settle_time / self._dt))):
+    def _follow(
+        self,
+        data: mujoco.MjData,
+        targets: list[np.ndarray],
+        duration: float,
+        check: Callable[[mujoco.MjData, float], RobotContact | None] | None = None,
+    ) -> RobotContact | None:
+        """Follow the targets (first = current) with the time profile, then settle.
+
+        ``check(data, remaining_share)`` runs after every control period (``remaining_share``:
+        the share of the path still ahead, 0 while settling); its first non-None answer stops the
+        motion and is returned.
+        """
+        cfg = self.config
+        n = max(1, round(duration / self._dt))
+        for k in range(1, n + 1):
+            s = profile(cfg.motion_profile, k / n)
+            seg, frac = path_point(len(targets), s)
+            self.driver.command(data, targets[seg], targets[seg + 1], frac)
             self._chunk(data)
+            if check is not None and (hit := check(data, 1.0 - s)) is not None:
+                return hit
+        for _ in range(max(1, round(cfg.settle_time / self._dt))):
+            self._chunk(data)
+            if check is not None and (hit := check(data, 0.0)) is not None:
+                return hit
+        return None
+
+    def _waypoints(self, start: np.ndarray, end_pos: np.ndarray, n: int) -> list[np.ndarray]:
+        return [
+            np.concatenate([start[:3] + (end_pos - start[:3]) * (k / n), start[3:7]])
+            for k in range(n + 1)
+        ]
 
     # ---------------------------------------------------------------- trial
     def execute(
@@ -234,38 +192,51 @@ class GraspExecutor:
         self._steps = 0
         self._phase = "pre_grasp"
         planned = grasp_type.label
-        rest_z = float(data.xpos[self._object][2])
+        self._rest_z = float(data.xpos[self._object][2])
         try:
-            return self._execute(data, grasp_type, np.asarray(palm_pose), preshape, rest_z)
+            return self._execute(data, grasp_type, np.asarray(palm_pose), preshape)
         except SimUnstable as exc:
-            return TrialOutcome(
-                planned_type=planned,
-                executed_type="none",
-                lift_success=False,
-                in_hand=False,
-                failure_reason=FailureReason.SIM_UNSTABLE.value,
-                sim_time=self._steps * self.model.opt.timestep,
-                steps=self._steps,
-                detail={"error": str(exc)},
-            )
+            return self._fail(data, planned, FailureReason.SIM_UNSTABLE, error=str(exc))
 
-    def _fail(self, planned: str, reason: FailureReason, **detail: object) -> TrialOutcome:
+    def _rise(self, data: mujoco.MjData) -> float:
+        return float(data.xpos[self._object][2]) - self._rest_z
+
+    def _fail(
+        self, data: mujoco.MjData, planned: str, reason: FailureReason, **detail: object
+    ) -> TrialOutcome:
+        rise = self._rise(data)
         return TrialOutcome(
             planned_type=planned,
             executed_type="none",
             lift_success=False,
             in_hand=False,
             failure_reason=reason.value,
+            object_rise=rise if np.isfinite(rise) else 0.0,
             sim_time=self._steps * self.model.opt.timestep,
             steps=self._steps,
             detail=dict(detail),
         )
 
-    def _waypoints(self, start: np.ndarray, end_pos: np.ndarray, n: int) -> list[np.ndarray]:
-        return [
-            np.concatenate([start[:3] + (end_pos - start[:3]) * (k / n), start[3:7]])
-            for k in range(n + 1)
-        ]
+    def _pregrasp(
+        self,
+        data: mujoco.MjData,
+        path: list[np.ndarray],
+        targets: list[np.ndarray],
+        hand: np.ndarray,
+    ) -> tuple[list[np.ndarray], RobotContact | None]:
+        """Place the robot at the pre-grasp as a collision-free motion planner would leave it;
+        returns the (possibly re-chosen) arm targets and the contact that blocks it, if any."""
+        self._place(data, targets[0], hand)
+        hit = self.approach_violation(data, self.config.backoff)
+        if hit is not None and hit.part == "arm":
+            # Only the arm is in the way: choose another arm configuration for the same palm
+            # path, as a collision-free motion planner would (the IK restarts, in order).
+            others = self.driver.plan(path, accept=self._collision_free(data, hand))
+            if others is not None:
+                targets = others
+                self._place(data, targets[0], hand)
+                hit = self.approach_violation(data, self.config.backoff)
+        return targets, hit
 
     def _execute(
         self,
@@ -273,7 +244,6 @@ class GraspExecutor:
         grasp_type: GraspType,
         palm_pose: np.ndarray,
         preshape: np.ndarray,
-        rest_z: float,
     ) -> TrialOutcome:
         cfg = self.config
         planned = grasp_type.label
@@ -282,56 +252,33 @@ class GraspExecutor:
         approach = self._waypoints(pre, palm_pose[:3], cfg.approach_waypoints)
         lift_end = palm_pose[:3] + np.array([0.0, 0.0, cfg.lift_height])
         lift = self._waypoints(palm_pose, lift_end, cfg.lift_waypoints)
-        targets = self.driver.plan([*approach, *lift[1:]])
+        path = [*approach, *lift[1:]]
+        targets = self.driver.plan(path)
         if targets is None:
-            return self._fail(planned, FailureReason.UNREACHABLE)
-        app_targets, lift_targets = targets[: len(approach)], targets[len(approach) - 1 :]
+            return self._fail(data, planned, FailureReason.UNREACHABLE)
 
         # 1. pre-grasp: placed as a collision-free motion planner would leave it
         hand = self.hand_targets(preshape)
-        self.driver.teleport(data, app_targets[0])
-        self.set_hand(data, hand, teleport=True)
-        mujoco.mj_forward(self.model, data)
-        hit = self._robot_touches_world(data)
-        if hit and self._arm_bodies and not self._robot_touches_world(data, self._hand_bodies):
-            # Only the arm is in the way: choose another arm configuration for the same palm
-            # path, as a collision-free motion planner would (the IK restarts, in order).
-            others = self.driver.plan(
-                [*approach, *lift[1:]], accept=self._collision_free(data, hand)
-            )
-            if others is not None:
-                app_targets, lift_targets = others[: len(approach)], others[len(approach) - 1 :]
-                self.driver.teleport(data, app_targets[0])
-                self.set_hand(data, hand, teleport=True)
-                mujoco.mj_forward(self.model, data)
-                hit = self._robot_touches_world(data)
-        if hit:
+        targets, hit = self._pregrasp(data, path, targets, hand)
+        if hit is not None:
             return self._fail(
-                planned, FailureReason.APPROACH_COLLISION, phase="pre_grasp", contact=hit
+                data, planned, FailureReason.PREGRASP_COLLISION, contact=hit.describe()
             )
-
+        app_targets, lift_targets = targets[: len(approach)], targets[len(approach) - 1 :]
         self._enter(data, "pre_grasp")
 
-        # 2. straight-line approach; any robot contact with table or object fails the trial
+        # 2. approach with the time profile; contact that fails it: approach_violation
         self._enter(data, "approach")
-        segments = len(app_targets) - 1
-        n = max(1, round(cfg.approach_time / self._dt / segments))
-        for s in range(segments):
-            for k in range(1, n + 1):
-                self.driver.command(data, app_targets[s], app_targets[s + 1], k / n)
-                self._chunk(data)
-                hit = self._robot_touches_world(data)
-                if hit:
-                    return self._fail(
-                        planned, FailureReason.APPROACH_COLLISION, phase="approach", contact=hit
-                    )
-        for _ in range(max(1, round(cfg.settle_time / self._dt))):
-            self._chunk(data)
-            hit = self._robot_touches_world(data)
-            if hit:
-                return self._fail(
-                    planned, FailureReason.APPROACH_COLLISION, phase="approach", contact=hit
-                )
+        hit = self._follow(
+            data,
+            app_targets,
+            cfg.approach_time,
+            check=lambda d, share: self.approach_violation(d, share * cfg.backoff),
+        )
+        if hit is not None:
+            return self._fail(
+                data, planned, FailureReason.APPROACH_COLLISION, contact=hit.describe()
+            )
 
         # 3. close with the type's controller, then stiffen
         self._enter(data, "close")
@@ -346,21 +293,23 @@ class GraspExecutor:
         for _ in range(max(1, round(cfg.stiffen_time / self._dt))):
             self._chunk(data)
         if not self._contacts.hand_object(data):
-            return self._fail(planned, FailureReason.NO_CONTACT)
+            return self._fail(data, planned, FailureReason.NO_CONTACT)
         in_palm_closed = self._object_in_palm(data)
 
-        # 4. lift and hold
+        # 4. lift and hold; the object must stay in contact with the hand through the hold
         self._enter(data, "lift")
-        self._move(data, lift_targets, cfg.lift_time)
+        self._follow(data, lift_targets, cfg.lift_time)
         self._enter(data, "hold")
+        held = True
         for _ in range(max(1, round(cfg.hold_time / self._dt))):
             self._chunk(data)
+            held = held and bool(self._contacts.hand_object(data))
 
         # 5. judge
-        return self._judge(data, planned, rest_z, in_palm_closed)
+        return self._judge(data, planned, in_palm_closed, held)
 
     def _judge(
-        self, data: mujoco.MjData, planned: str, rest_z: float, in_palm_closed: np.ndarray
+        self, data: mujoco.MjData, planned: str, in_palm_closed: np.ndarray, held: bool
     ) -> TrialOutcome:
         cfg = self.config
         contacts = self._contacts.hand_object(data)
@@ -368,8 +317,10 @@ class GraspExecutor:
         for name, force in contacts:
             per_link[name] = per_link.get(name, 0.0) + force
         executed = classify_grasp(((link_class(n), f) for n, f in contacts), cfg.type_rule).value
-        rise = float(data.xpos[self._object][2]) - rest_z
-        lifted = rise >= cfg.success_rise and not self._object_table_contact(data)
+        rise = self._rise(data)
+        # lifted: high enough, off the table, and held by the hand through the hold (an object
+        # falling past the hand is not lifted)
+        lifted = rise >= cfg.success_rise and held and not self._object_table_contact(data)
         slip = float(np.linalg.norm(self._object_in_palm(data) - in_palm_closed))
         in_hand = bool(contacts) and slip < cfg.in_hand_slip
         if not lifted:
@@ -389,4 +340,5 @@ class GraspExecutor:
             object_rise=rise,
             sim_time=self._steps * self.model.opt.timestep,
             steps=self._steps,
+            detail={} if held else {"held": False},
         )

@@ -13,15 +13,20 @@ class FailureReason(str, enum.Enum):
     """Why a trial did not succeed (closed list; ``none`` = success).
 
     ``unreachable``: no arm IK solution for the pre-grasp, grasp or lift pose.
-    ``approach_collision``: the robot touched the table or object before closing.
+    ``pregrasp_collision``: at the pre-grasp pose (10 cm behind the grasp) the robot already
+    touches the object or the arm the table, or the hand is in the table.
+    ``approach_collision``: during the approach the arm touched the table or the object, the
+    hand went into the table, or the hand touched the object before the last centimetres.
     ``no_contact``: the fingers closed without touching the object.
-    ``lift_failed``: the object did not end at least 5 cm above its rest height, off the table.
+    ``lift_failed``: the object did not end at least 5 cm above its rest height, off the table,
+    held by the hand through the hold.
     ``wrong_type``: lifted, but the executed grasp type differs from the planned one.
     ``sim_unstable``: the physics diverged (NaN / MuJoCo instability warning).
     """
 
     NONE = "none"
     UNREACHABLE = "unreachable"
+    PREGRASP_COLLISION = "pregrasp_collision"
     APPROACH_COLLISION = "approach_collision"
     NO_CONTACT = "no_contact"
     LIFT_FAILED = "lift_failed"

@@ -57,9 +57,16 @@ class PhysicsProtocol:
         object_solimp: Contact impedance for object contacts.
         object_priority: Geom priority of object geoms (so their contact parameters win).
         hand_friction: Sliding friction of the hand's geoms (paper simulation: mu = 1.0).
+        floating_weld_solref: Time constant and damping ratio of the floating hand's weld to
+            its mocap body [s, -].
+        floating_weld_anchor: Point of the floating hand's base (its frame) [m] that the weld
+            holds on the mocap body. ``(0, 0, 0)`` since v2; v0 and v1 had ``(0, 1, 0)``
+            (MjSpec's default equality data, a metre off the base: it coupled the weld's
+            translation and rotation, so the hand lagged and overshot its target by up to 33 mm,
+            ``benchmarks/bench_approach.py``), kept so that they reproduce their trials.
     """
 
-    name: str = "v1"
+    name: str = "v2"
     timestep: float = 0.004
     integrator: str = "implicitfast"
     cone: str = "elliptic"
@@ -72,6 +79,8 @@ class PhysicsProtocol:
     object_solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     object_priority: int = 1
     hand_friction: float = 1.0
+    floating_weld_solref: tuple[float, float] = (0.01, 1.0)
+    floating_weld_anchor: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if not 0.0001 <= self.timestep <= 0.01:
@@ -93,7 +102,13 @@ class PhysicsProtocol:
                 "noslip_iterations must be >= 0 and solver_iterations >= 1, got "
                 f"{self.noslip_iterations!r} and {self.solver_iterations!r}"
             )
-        for field in ("object_friction", "object_solref", "object_solimp"):
+        for field in (
+            "object_friction",
+            "object_solref",
+            "object_solimp",
+            "floating_weld_solref",
+            "floating_weld_anchor",
+        ):
             object.__setattr__(self, field, tuple(float(v) for v in getattr(self, field)))
 
     def to_dict(self) -> dict[str, Any]:
@@ -130,8 +145,10 @@ class PhysicsProtocol:
 DEFAULT_PHYSICS = PhysicsProtocol()
 
 #: Named protocols, as ``physics="v0"`` etc. accepts them.
+_V1 = PhysicsProtocol(name="v1", timestep=0.004, floating_weld_anchor=(0.0, 1.0, 0.0))
 PHYSICS_PROTOCOLS: dict[str, PhysicsProtocol] = {
-    "v0": PhysicsProtocol(name="v0", timestep=0.002, object_solref=(0.004, 1.0)),
+    "v0": dataclasses.replace(_V1, name="v0", timestep=0.002, object_solref=(0.004, 1.0)),
+    "v1": _V1,
     DEFAULT_PHYSICS.name: DEFAULT_PHYSICS,
 }
 

@@ -78,3 +78,7 @@ class PrimitiveObject:
     def resting_probabilities(self) -> np.ndarray:
         """(1,) the single upright pose."""
         return np.ones(1)
+
+    def upright_pose(self) -> tuple[np.ndarray, str]:
+        """The upright pose (the only resting pose) and its rule name."""
+        return self.resting_poses[0], "resting"

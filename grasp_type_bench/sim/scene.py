@@ -36,8 +36,6 @@ __all__ = ["SceneObject", "build_model", "compose_scene"]
 
 #: Collision bits of object geoms (see module docstring).
 OBJECT_CONTYPE, OBJECT_CONAFFINITY = 1, 7
-#: Weld stiffness of the floating hand [s, -]: stiff but soft enough to stay stable at 2 ms.
-FLOATING_WELD_SOLREF = (0.01, 1.0)
 
 
 class SceneObject(Protocol):
@@ -112,7 +110,10 @@ def _add_floating_hand(spec: mujoco.MjSpec, physics: PhysicsProtocol) -> None:
         name1=C.MOCAP_BODY,
         name2="hand_floating_base",
         objtype=mujoco.mjtObj.mjOBJ_BODY,
-        solref=list(FLOATING_WELD_SOLREF),
+        solref=list(physics.floating_weld_solref),
+        # anchor (3), relative pose (position 3, quaternion 4), torque scale: the weld holds the
+        # base's origin on the mocap body's, with the pose it has at qpos0 (zero quaternion)
+        data=[*physics.floating_weld_anchor, 0, 0, 0, 0, 0, 0, 0, 1, 0],
     )
 
 

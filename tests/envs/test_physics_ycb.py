@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from env_helpers import FAST_OBJECTS, power_side_action, upright_pose, world_bounds
@@ -12,6 +13,7 @@ from env_helpers import FAST_OBJECTS, power_side_action, upright_pose, world_bou
 import grasp_type_bench  # noqa: F401
 from grasp_type_bench.errors import GraspTypeBenchError
 from grasp_type_bench.sim import constants as C
+from grasp_type_bench.sim.poses import pose_to_matrix
 from grasp_type_bench.sim.scripted import palm_quat
 
 YCB_OBJECTS = ["019_pitcher_base", "006_mustard_bottle", "005_tomato_soup_can"]
@@ -84,7 +86,7 @@ def test_grasp_inside_table_fails_cleanly(ycb_env: gym.Env) -> None:
         "preshape": np.array([0, 0, 0, 0, 0, 0, 1.0, 0]),
     }
     _obs, _reward, _term, _trunc, out = ycb_env.step(action)
-    assert out["failure_reason"] in ("approach_collision", "unreachable")
+    assert out["failure_reason"] in ("pregrasp_collision", "unreachable")
 
 
 def test_sim_blowup_is_a_failed_trial_and_env_recovers() -> None:
@@ -151,18 +153,34 @@ def test_an_arm_only_collision_at_the_pre_grasp_takes_another_arm_configuration(
 ) -> None:
     # As a collision-free motion planner would, the executor tries the IK restarts for a
     # configuration whose arm clears the table; the same palm path follows.
-    env = gym.make("GraspType-v0", object_ids=["001_chips_can"], ycb_root=str(ycb_root))
+    env = gym.make(
+        "GraspType-v0",
+        object_ids=["001_chips_can"],
+        ycb_root=str(ycb_root),
+        placement="resting",
+        camera={"position": (1.3, 0.0, 1.55)},
+    )
     try:
         env.reset(seed=_ARM_BLOCKED_SEED, options={"object": "001_chips_can"})
+        scene = env.unwrapped._scene
+        executor = scene.executor
+        # the first IK solution of the pre-grasp puts the arm on the table...
+        pose = _ARM_BLOCKED_ACTION["palm_pose"]
+        axis = pose_to_matrix(pose)[:3, 0]
+        pre = np.concatenate([pose[:3] - executor.config.backoff * axis, pose[3:]])
+        first = executor.driver.plan([pre])
+        assert first is not None
+        probe = mujoco.MjData(scene.model)
+        mujoco.mj_copyData(probe, scene.model, scene.data)
+        hand = executor.hand_targets(_ARM_BLOCKED_ACTION["preshape"])
+        executor.driver.teleport(probe, first[0])
+        executor.set_hand(probe, hand, teleport=True)
+        mujoco.mj_forward(scene.model, probe)
+        blocked = executor.approach_violation(probe, executor.config.backoff)
+        assert blocked is not None and blocked.part == "arm", blocked
+        # ...and the trial goes past the pre-grasp with another arm configuration
         out = env.step(_ARM_BLOCKED_ACTION)[4]
-        assert out["detail"].get("phase") != "pre_grasp", out
-        # without the re-choice (the executor believes there is no arm) the same trial fails there
-        env.reset(seed=_ARM_BLOCKED_SEED, options={"object": "001_chips_can"})
-        executor = env.unwrapped._scene.executor
-        executor._arm_bodies = frozenset()
-        blocked = env.step(_ARM_BLOCKED_ACTION)[4]
-        assert blocked["failure_reason"] == "approach_collision"
-        assert blocked["detail"] == {"phase": "pre_grasp", "contact": "lbr4/link4/table"}
+        assert out["failure_reason"] != "pregrasp_collision", out
     finally:
         env.close()
 

@@ -57,7 +57,7 @@ def test_backprojection_lands_on_known_point() -> None:
     k, pose = frame.intrinsics, frame.camera_pose
     np.testing.assert_allclose(pose, config.pose(), atol=1e-9)
     checked = 0
-    for u, v in ((256, 212), (120, 240), (400, 190), (256, 300), (60, 330)):
+    for u, v in ((256, 212), (120, 240), (400, 190), (256, 300), (60, 330), (200, 260), (310, 280)):
         ray_cam = np.array([(u - k[0, 2]) / k[0, 0], (v - k[1, 2]) / k[1, 1], 1.0])
         ray = pose[:3, :3] @ ray_cam
         t = (C.TABLE_TOP_Z - pose[2, 3]) / ray[2]  # analytic hit on the table-top plane

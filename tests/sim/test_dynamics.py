@@ -109,4 +109,4 @@ def test_grasp_inside_table_is_a_clean_failure() -> None:
     _model, data, executor, _obj = _settled_cylinder(True)
     pose, preshape = side_grasp_pose(np.array([0.75, 0.0, C.TABLE_TOP_Z - 0.08]), 0.035, 0.01)
     outcome = executor.execute(data, GraspType.POWER, pose, preshape)
-    assert outcome.failure_reason in ("approach_collision", "unreachable")
+    assert outcome.failure_reason in ("pregrasp_collision", "unreachable")
