@@ -29,7 +29,7 @@ __all__ = ["run_trial"]
 
 _ENVS: dict[str, gym.Env] = {}
 _PLANNERS: dict[str, Any] = {}
-_OBSERVATIONS: dict[tuple[str, str, int], tuple[dict[str, np.ndarray], dict[str, Any]]] = {}
+_OBSERVATIONS: dict[tuple[str, str, int, bool], tuple[dict[str, np.ndarray], dict[str, Any]]] = {}
 _MAX_OBSERVATIONS = 8
 _CHECKED: set[tuple[int, str]] = set()
 _PROTOCOLS: dict[str, BenchmarkProtocol] = {}
@@ -52,17 +52,28 @@ def _env_kwargs(protocol: BenchmarkProtocol) -> dict[str, Any]:
     }
 
 
-def _get_env(protocol: BenchmarkProtocol, object_id: str) -> gym.Env:
+def _get_env(protocol: BenchmarkProtocol, object_id: str, privileged: bool = False) -> gym.Env:
     kwargs = _env_kwargs(protocol)
-    key = json.dumps([protocol.env_id, kwargs], sort_keys=True)
+    # privileged planners get an env of their own: the ground truth never reaches another one
+    key = json.dumps([protocol.env_id, kwargs, privileged], sort_keys=True)
     env = _ENVS.get(key)
     if env is None:
         # the terminal observation is never read here: skip its render
         env = gym.make(
-            protocol.env_id, object_ids=[object_id], final_observation="initial", **kwargs
+            protocol.env_id,
+            object_ids=[object_id],
+            final_observation="initial",
+            privileged=privileged,
+            **kwargs,
         )
         _ENVS[key] = env
     return env
+
+
+def is_privileged(planner: Any) -> bool:
+    """Whether a planner declares that it needs the trial's ground truth (``privileged = True``):
+    the bench then passes ``privileged=info["privileged"]`` to its ``plan``; to no other."""
+    return getattr(planner, "privileged", False) is True
 
 
 def env_execution_protocol(protocol: BenchmarkProtocol) -> dict[str, Any]:
@@ -106,7 +117,7 @@ def _get_planner(name: str, kwargs: Mapping[str, Any]) -> Any:
 def _observe(
     env: gym.Env, protocol_hash: str, object_id: str, pose_seed: int
 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    key = (protocol_hash, object_id, pose_seed)
+    key = (protocol_hash, object_id, pose_seed, bool(getattr(env.unwrapped, "privileged", False)))
     obs, info = env.reset(seed=pose_seed, options={"object": object_id})
     if key not in _OBSERVATIONS:
         while len(_OBSERVATIONS) >= _MAX_OBSERVATIONS:
@@ -130,9 +141,14 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     protocol = _protocol(task)
     object_id = str(task["object_id"])
     requested = parse_grasp_type(task["requested_type"])
-    env = _get_env(protocol, object_id)
-    obs, _info = _observe(env, str(task["protocol_hash"]), object_id, int(task["pose_seed"]))
     planner = _get_planner(str(task["planner"]), task.get("planner_kwargs") or {})
+    privileged = is_privileged(planner)
+    env = _get_env(protocol, object_id, privileged)
+    obs, info = _observe(env, str(task["protocol_hash"]), object_id, int(task["pose_seed"]))
+    if privileged and "privileged" not in info:
+        raise GraspTypeBenchError(
+            f"planner {task['planner']!r} is privileged but its env gave no ground truth"
+        )
     _check_planner_env(planner, protocol, str(task["protocol_hash"]))
     planner.reset(seed=int(task["planner_seed"]))
     record: dict[str, Any] = {
@@ -160,7 +176,10 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     }
     t_plan = time.perf_counter()
     try:
-        plan = planner.plan(obs, grasp_type=requested)
+        if privileged:
+            plan = planner.plan(obs, grasp_type=requested, privileged=info["privileged"])
+        else:
+            plan = planner.plan(obs, grasp_type=requested)
     except SegmentationError as exc:
         record.update(failure_reason="segmentation_failed", diagnostics={"error": str(exc)})
         plan = None

@@ -14,6 +14,7 @@ from gymnasium import spaces
 from grasp_type_bench.envs.actions import action_space, parse_action
 from grasp_type_bench.envs.config import camera_config, decomposition_params, trial_config
 from grasp_type_bench.envs.config import spawn_region as _spawn
+from grasp_type_bench.envs.privileged import PrivilegedState
 from grasp_type_bench.envs.scene_cache import CompiledScene, SceneCache
 from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
 from grasp_type_bench.sim import constants as C
@@ -118,6 +119,12 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         coacd_per_object: ``{object_id: CoacdParams or dict of fields}`` overrides for some
             objects (a dict's fields replace those of ``coacd``), e.g. fewer hulls for a mesh
             that decomposes slowly. Built-in objects are not decomposed and ignore both.
+        privileged: Add the trial's ground truth to ``reset``'s info as ``info["privileged"]``
+            (a :class:`~grasp_type_bench.envs.privileged.PrivilegedState`: true object, its
+            settled pose, the scene and its start state, with ``simulate`` and ``check`` of
+            candidate actions on private copies), for oracle planners and analysis. Off by
+            default; the benchmark turns it on only for planners that declare
+            ``privileged = True`` and marks their rows as a ceiling.
 
     Version history: v0 (2026-12): first release. Before the first tagged release its default
     physics protocol moved from ``"v0"`` (2 ms step) to ``"v1"`` (4 ms step; 2026-12-13); every
@@ -145,6 +152,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         final_observation: str = "render",
         coacd: Any = None,
         coacd_per_object: Mapping[str, Any] | None = None,
+        privileged: bool = False,
     ) -> None:
         from grasp_type_bench.objects import load_object
         from grasp_type_bench.objects import object_set as resolve_set
@@ -179,7 +187,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             "final_observation": final_observation,
             "coacd": coacd,
             "coacd_per_object": dict(coacd_per_object) if coacd_per_object is not None else None,
+            "privileged": privileged,
         }
+        if not isinstance(privileged, bool):
+            raise ConfigError(f"privileged must be True or False, got {privileged!r}")
+        self.privileged = privileged
         self.render_mode = render_mode
         self.object_ids: tuple[str, ...] = (
             tuple(object_ids) if object_ids is not None else tuple(resolve_set(object_set))
@@ -338,9 +350,12 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._episode = {"object_id": object_id, "object_pose": true_pose.tolist(), "spawn": how}
         obs = self._observe(scene)
         self._initial_obs = obs if self.final_observation == "initial" else None
-        return _copy_obs(obs) if self._initial_obs is not None else obs, copy.deepcopy(
-            self._episode
-        )
+        info = copy.deepcopy(self._episode)
+        if self.privileged:
+            info["privileged"] = PrivilegedState.capture(
+                object_id, true_pose, asset, self.arm, scene.executor, scene.data
+            )
+        return _copy_obs(obs) if self._initial_obs is not None else obs, info
 
     # ------------------------------------------------------------------ step
     def step(

@@ -7,6 +7,7 @@ from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
 __all__ = [
     "DuplicatePlannerError",
     "InvalidPlanError",
+    "PlannerInputError",
     "PlannerLoadError",
     "UnknownPlannerError",
     "UnsupportedGraspTypeError",
@@ -37,3 +38,7 @@ class UnsupportedGraspTypeError(ConfigError):
 
 class InvalidPlanError(GraspTypeBenchError, ValueError):
     """A planner produced a malformed plan (wrong shape, non-finite, preshape out of limits)."""
+
+
+class PlannerInputError(GraspTypeBenchError, ValueError):
+    """A planner was not given what it needs to plan (e.g. the oracle without privileged state)."""

@@ -53,6 +53,7 @@ BUILTIN_DISTRIBUTION = "grasp-type-bench"
 #: not exist (a stage not built) is skipped.
 BUILTIN_PLANNER_MODULES: tuple[str, ...] = (
     "grasp_type_bench.planners.heuristic",
+    "grasp_type_bench.planners.oracle",
     "grasp_type_bench.learning.planner",
 )
 #: Planner names: lower case, starting with a letter; digits, ``-``, ``_`` and ``.`` allowed.

@@ -75,6 +75,8 @@ class ArmDriver:
         """Chained IK: the first pose from ``seeds`` (in order), each next one from the last."""
         out: list[np.ndarray] = []
         self.last_errors = []
+        if any(self._ik.out_of_reach(p[:3], p[3:7]) for p in palm_poses):
+            return None  # beyond the stretched arm: no seed can solve it
         for pose in palm_poses:
             sol = self._ik.solve(pose[:3], pose[3:7], seeds=seeds)
             self.last_errors.append(sol.position_error)

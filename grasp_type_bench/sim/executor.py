@@ -112,7 +112,7 @@ class GraspExecutor:
                 return c
         return None
 
-    def _place(self, data: mujoco.MjData, arm_target: np.ndarray, hand: np.ndarray) -> None:
+    def place(self, data: mujoco.MjData, arm_target: np.ndarray, hand: np.ndarray) -> None:
         """The robot at rest at a configuration, with the hand in its preshape (forward pass)."""
         self.driver.teleport(data, arm_target)
         self.set_hand(data, hand, teleport=True)
@@ -129,7 +129,7 @@ class GraspExecutor:
 
         def free(arm_target: np.ndarray) -> bool:
             mujoco.mj_copyData(scratch, self.model, data)
-            self._place(scratch, arm_target, hand)
+            self.place(scratch, arm_target, hand)
             return self.approach_violation(scratch, self.config.backoff) is None
 
         return free
@@ -217,7 +217,20 @@ class GraspExecutor:
             detail=dict(detail),
         )
 
-    def _pregrasp(
+    def palm_path(self, palm_pose: np.ndarray) -> list[np.ndarray]:
+        """The palm poses (7-vectors) a trial moves through: the pre-grasp, ``backoff`` behind
+        the grasp along the approach axis (palm +x), the approach waypoints to the grasp pose
+        (``approach_waypoints + 1`` poses in all), then the lift waypoints."""
+        cfg = self.config
+        palm_pose = np.asarray(palm_pose, dtype=np.float64)
+        approach_axis = pose_to_matrix(palm_pose)[:3, 0]  # palm +x points at the object
+        pre = np.concatenate([palm_pose[:3] - cfg.backoff * approach_axis, palm_pose[3:7]])
+        approach = self._waypoints(pre, palm_pose[:3], cfg.approach_waypoints)
+        lift_end = palm_pose[:3] + np.array([0.0, 0.0, cfg.lift_height])
+        lift = self._waypoints(palm_pose, lift_end, cfg.lift_waypoints)
+        return [*approach, *lift[1:]]
+
+    def place_pregrasp(
         self,
         data: mujoco.MjData,
         path: list[np.ndarray],
@@ -225,8 +238,15 @@ class GraspExecutor:
         hand: np.ndarray,
     ) -> tuple[list[np.ndarray], RobotContact | None]:
         """Place the robot at the pre-grasp as a collision-free motion planner would leave it;
-        returns the (possibly re-chosen) arm targets and the contact that blocks it, if any."""
-        self._place(data, targets[0], hand)
+        returns the (possibly re-chosen) arm targets and the contact that blocks it, if any.
+
+        Args:
+            data: The scene's data (changed: the robot is placed).
+            path: :meth:`palm_path` of the grasp.
+            targets: The driver's targets of ``path``.
+            hand: (16,) hand joint targets of the preshape (:meth:`hand_targets`).
+        """
+        self.place(data, targets[0], hand)
         hit = self.approach_violation(data, self.config.backoff)
         if hit is not None and hit.part == "arm":
             # Only the arm is in the way: choose another arm configuration for the same palm
@@ -234,7 +254,7 @@ class GraspExecutor:
             others = self.driver.plan(path, accept=self._collision_free(data, hand))
             if others is not None:
                 targets = others
-                self._place(data, targets[0], hand)
+                self.place(data, targets[0], hand)
                 hit = self.approach_violation(data, self.config.backoff)
         return targets, hit
 
@@ -247,24 +267,20 @@ class GraspExecutor:
     ) -> TrialOutcome:
         cfg = self.config
         planned = grasp_type.label
-        approach_axis = pose_to_matrix(palm_pose)[:3, 0]  # palm +x points at the object
-        pre = np.concatenate([palm_pose[:3] - cfg.backoff * approach_axis, palm_pose[3:7]])
-        approach = self._waypoints(pre, palm_pose[:3], cfg.approach_waypoints)
-        lift_end = palm_pose[:3] + np.array([0.0, 0.0, cfg.lift_height])
-        lift = self._waypoints(palm_pose, lift_end, cfg.lift_waypoints)
-        path = [*approach, *lift[1:]]
+        path = self.palm_path(palm_pose)
         targets = self.driver.plan(path)
         if targets is None:
             return self._fail(data, planned, FailureReason.UNREACHABLE)
 
         # 1. pre-grasp: placed as a collision-free motion planner would leave it
         hand = self.hand_targets(preshape)
-        targets, hit = self._pregrasp(data, path, targets, hand)
+        targets, hit = self.place_pregrasp(data, path, targets, hand)
         if hit is not None:
             return self._fail(
                 data, planned, FailureReason.PREGRASP_COLLISION, contact=hit.describe()
             )
-        app_targets, lift_targets = targets[: len(approach)], targets[len(approach) - 1 :]
+        n_app = cfg.approach_waypoints + 1
+        app_targets, lift_targets = targets[:n_app], targets[n_app - 1 :]
         self._enter(data, "pre_grasp")
 
         # 2. approach with the time profile; contact that fails it: approach_violation

@@ -41,6 +41,9 @@ logging.getLogger("absl").addFilter(_NoConvergenceFilter())
 
 #: IK solutions kept per solver (a trial solves 11 waypoints, more with restarts).
 _CACHE_SIZE = 512
+#: Largest shoulder-to-wrist distance of the LBR4 [m]: the upper arm (d3 = 0.4) and the forearm
+#: (d5 = 0.39) in line (lbr4.xml: shoulder = link2's origin, elbow = link4's, wrist = link6's).
+ARM_REACH = 0.79
 
 
 @dataclass(frozen=True)
@@ -88,6 +91,27 @@ class ArmIK:
         # bounded, least recently used first out: a long collection would otherwise keep every
         # trial's waypoints
         self._cache: OrderedDict[tuple[bytes, bytes], IKSolution] = OrderedDict()
+        self._shoulder, self._wrist_in_palm = self._reach_geometry(model)
+
+    @staticmethod
+    def _reach_geometry(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+        """The shoulder point in the world and the wrist point in the palm-site frame (both
+        independent of the joint angles: each lies on the axes of the joints next to it)."""
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        shoulder = data.body(f"{C.ARM_PREFIX}link2").xpos.copy()
+        wrist = data.body(f"{C.ARM_PREFIX}link6").xpos
+        site = data.site(C.PALM_SITE)
+        return shoulder, site.xmat.reshape(3, 3).T @ (wrist - site.xpos)
+
+    def out_of_reach(self, pos: np.ndarray, quat: np.ndarray) -> bool:
+        """Whether no arm configuration can put the palm site at ``pos`` [m] with ``quat``: its
+        wrist point would lie farther from the shoulder than the stretched arm (a necessary
+        condition of reachability, exact up to the solver's position tolerance)."""
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, np.asarray(quat, dtype=np.float64) / np.linalg.norm(quat))
+        wrist = np.asarray(pos, dtype=np.float64) + rot.reshape(3, 3) @ self._wrist_in_palm
+        return bool(np.linalg.norm(wrist - self._shoulder) > ARM_REACH + self._pos_tol + 1e-3)
 
     def _errors(self, pos: np.ndarray, quat: np.ndarray) -> tuple[float, float]:
         site = self._physics.data.ptr.site(C.PALM_SITE)

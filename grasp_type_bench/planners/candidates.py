@@ -1,0 +1,255 @@
+"""Grasp candidates sampled around an object's points: top and side grasps per grasp type.
+
+The sampler needs only points on the object (the true mesh's vertices for the privileged oracle,
+or a perceived cloud) and the table height. A candidate is a palm pose and a preshape:
+
+* **side** grasps approach horizontally from an azimuth, the thumb up or down; the palm faces a
+  grasp point at a sampled height, ``standoff`` out from the object's surface under the palm;
+* **top** grasps approach straight down, the fingers pointing along a sampled horizontal
+  direction; the palm ``standoff`` above the highest point under it.
+
+Along the fingers, the palm centre sits ``finger_offset`` behind the grasp point, so the finger
+bases (4.75 cm ahead of the palm centre on the Allegro) pass the object's centre line by
+``0.0475 - finger_offset`` and the fingers wrap around it. Each draw comes from the caller's
+generator, so the same seed gives the same candidates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from grasp_type_bench.errors import ConfigError
+from grasp_type_bench.grasp_types import GraspType
+from grasp_type_bench.sim.constants import PRESHAPE_LIMITS
+from grasp_type_bench.sim.poses import matrix_to_pose
+
+__all__ = ["CandidateConfig", "GraspCandidate", "sample_candidates"]
+
+#: Half extents of the palm's inner face: across (palm y) and along the fingers (palm z) [m]
+#: (the Allegro palm box, assets/robots/allegro_right.xml).
+PALM_HALF_WIDTH = 0.0565
+PALM_HALF_LENGTH = 0.0475
+
+
+@dataclass(frozen=True)
+class GraspCandidate:
+    """One candidate grasp.
+
+    Attributes:
+        grasp_type: The type it is meant to execute.
+        palm_pose: (7,) palm-site pose in the world [m, unit quaternion (w, x, y, z)].
+        preshape: (8,) preshape joints [rad] (action order).
+        kind: ``"top"`` or ``"side"``.
+        params: The sampled parameters (JSON-serialisable), for diagnostics.
+    """
+
+    grasp_type: GraspType
+    palm_pose: np.ndarray
+    preshape: np.ndarray
+    kind: str
+    params: dict[str, Any]
+
+    def to_action(self) -> dict[str, Any]:
+        """The env action of this candidate."""
+        return {
+            "grasp_type": int(self.grasp_type),
+            "palm_pose": np.array(self.palm_pose),
+            "preshape": np.array(self.preshape),
+        }
+
+
+def _range(name: str, value: tuple[float, float]) -> tuple[float, float]:
+    lo, hi = (float(v) for v in value)
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise ConfigError(f"CandidateConfig.{name} must be a (low, high) range, got {value!r}")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class CandidateConfig:
+    """Sampling ranges of :func:`sample_candidates` (uniform in each range).
+
+    Attributes:
+        top_share: Share of top grasps among the candidates (the rest are side grasps).
+        power_standoff: Palm-to-surface distance of power grasps [m].
+        precision_standoff: Palm-to-surface distance of precision grasps [m].
+        finger_offset: Palm centre behind the grasp point along the fingers [m].
+        side_height: Grasp point height as a share of the object's height (side grasps).
+        side_min_height: Lowest grasp point above the table for side grasps [m].
+        side_elevation: Range of the approach's downward tilt of side grasps [deg] (0:
+            horizontal); tilted approaches reach low objects with the palm.
+        azimuth_span: With a robot position given, side grasps come from within this angle of
+            the direction to the robot and top grasps point their fingers within it of the
+            direction away from it [deg] (180: every direction). An arm reaches few others.
+        power_preshape: (8, 2) preshape ranges of power grasps [rad] (action order).
+        precision_preshape: (8, 2) preshape ranges of precision grasps [rad].
+    """
+
+    top_share: float = 0.4
+    power_standoff: tuple[float, float] = (0.0, 0.03)
+    precision_standoff: tuple[float, float] = (0.02, 0.07)
+    finger_offset: tuple[float, float] = (0.01, 0.07)
+    side_height: tuple[float, float] = (0.25, 0.75)
+    side_min_height: float = 0.065
+    side_elevation: tuple[float, float] = (0.0, 45.0)
+    azimuth_span: float = 110.0
+    power_preshape: tuple[tuple[float, float], ...] = (
+        (-0.15, 0.15),
+        (0.0, 0.4),
+        (-0.15, 0.15),
+        (0.0, 0.4),
+        (-0.15, 0.15),
+        (0.0, 0.4),
+        (0.9, 1.396),
+        (0.2, 0.9),
+    )
+    precision_preshape: tuple[tuple[float, float], ...] = (
+        (-0.15, 0.15),
+        (0.1, 0.7),
+        (-0.15, 0.15),
+        (0.1, 0.7),
+        (-0.15, 0.15),
+        (0.1, 0.7),
+        (1.0, 1.396),
+        (0.3, 1.0),
+    )
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.top_share <= 1.0:
+            raise ConfigError(f"CandidateConfig.top_share must be in [0, 1], got {self.top_share}")
+        if not 0.0 < self.azimuth_span <= 180.0:
+            raise ConfigError(
+                f"CandidateConfig.azimuth_span must be in (0, 180] deg, got {self.azimuth_span}"
+            )
+        for name in (
+            "power_standoff",
+            "precision_standoff",
+            "finger_offset",
+            "side_height",
+            "side_elevation",
+        ):
+            object.__setattr__(self, name, _range(name, getattr(self, name)))
+        lo, hi = PRESHAPE_LIMITS[:, 0], PRESHAPE_LIMITS[:, 1]
+        for name in ("power_preshape", "precision_preshape"):
+            ranges = np.asarray(getattr(self, name), dtype=np.float64)
+            if ranges.shape != (8, 2) or np.any(ranges[:, 0] > ranges[:, 1]):
+                raise ConfigError(f"CandidateConfig.{name} must be 8 (low, high) ranges [rad]")
+            if np.any(ranges[:, 0] < lo - 1e-9) or np.any(ranges[:, 1] > hi + 1e-9):
+                raise ConfigError(
+                    f"CandidateConfig.{name} leaves the preshape limits {PRESHAPE_LIMITS.tolist()}"
+                )
+            object.__setattr__(self, name, tuple(map(tuple, ranges.tolist())))
+
+
+def _frame(approach: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+    """Palm rotation (columns x = approach, y = thumb side, z = fingers)."""
+    x = approach / np.linalg.norm(approach)
+    z = fingers - (fingers @ x) * x
+    z /= np.linalg.norm(z)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+def _surface_distance(points: np.ndarray, centre: np.ndarray, rot: np.ndarray) -> float | None:
+    """How far in front of the palm centre (along palm x) the nearest object point under the
+    palm face lies [m], or None when no point is under it."""
+    rel = (points - centre) @ rot
+    under = (np.abs(rel[:, 1]) <= PALM_HALF_WIDTH) & (np.abs(rel[:, 2]) <= PALM_HALF_LENGTH)
+    if not under.any():
+        return None
+    return float(rel[under, 0].min())
+
+
+def _candidate(
+    points: np.ndarray,
+    rot: np.ndarray,
+    grasp_point: np.ndarray,
+    standoff: float,
+    finger_offset: float,
+) -> np.ndarray | None:
+    """Palm position: ``standoff`` from the surface under the palm, ``finger_offset`` behind the
+    grasp point along the fingers (None when the palm faces no part of the object)."""
+    centre = grasp_point - rot[:, 2] * finger_offset
+    # start well outside along -x, then move in until the face is standoff from the surface
+    start = centre - rot[:, 0] * 1.0
+    gap = _surface_distance(points, start, rot)
+    if gap is None:
+        return None
+    return np.asarray(start + rot[:, 0] * (gap - standoff))
+
+
+def sample_candidates(
+    points: np.ndarray,
+    table_z: float,
+    grasp_type: GraspType,
+    rng: np.random.Generator,
+    n: int,
+    config: CandidateConfig | None = None,
+    robot_xy: tuple[float, float] | None = None,
+) -> list[GraspCandidate]:
+    """``n`` candidate grasps (fewer when some face no part of the object).
+
+    Args:
+        points: (N, 3) points on the object in the world [m] (N >= 1).
+        table_z: Height of the table top [m].
+        grasp_type: The type to sample for (picks the standoff and preshape ranges).
+        rng: The generator every draw comes from.
+        n: Number of draws.
+        config: Sampling ranges.
+        robot_xy: Where the arm stands [m] (directions then within ``azimuth_span`` of it), or
+            None (a floating hand: every direction).
+    """
+    cfg = config or CandidateConfig()
+    pts = np.asarray(points, dtype=np.float64)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    height = float(hi[2] - table_z)
+    power = grasp_type == GraspType.POWER
+    standoffs = cfg.power_standoff if power else cfg.precision_standoff
+    ranges = np.asarray(cfg.power_preshape if power else cfg.precision_preshape)
+    span = math.radians(cfg.azimuth_span) if robot_xy is not None else math.pi
+    toward = 0.0
+    if robot_xy is not None:
+        toward = math.atan2(robot_xy[1] - centre[1], robot_xy[0] - centre[0])
+    out: list[GraspCandidate] = []
+    for _ in range(n):
+        top = bool(rng.random() < cfg.top_share)
+        # side: direction from the object to the palm; top: direction of the fingers
+        angle = float(rng.uniform(-span, span)) + (toward if not top else toward + math.pi)
+        standoff = float(rng.uniform(*standoffs))
+        offset = float(rng.uniform(*cfg.finger_offset))
+        preshape = rng.uniform(ranges[:, 0], ranges[:, 1])
+        horizontal = np.array([math.cos(angle), math.sin(angle), 0.0])
+        if top:
+            rot = _frame(np.array([0.0, 0.0, -1.0]), horizontal)
+            point = np.array([centre[0], centre[1], hi[2]])
+            params: dict[str, Any] = {"azimuth": angle}
+        else:
+            up = 1.0 if rng.random() < 0.5 else -1.0
+            tilt = math.radians(float(rng.uniform(*cfg.side_elevation)))
+            approach = -horizontal * math.cos(tilt) - np.array([0.0, 0.0, math.sin(tilt)])
+            rot = _frame(approach, np.cross(approach, np.array([0.0, 0.0, up])))
+            share = float(rng.uniform(*cfg.side_height))
+            z = max(table_z + cfg.side_min_height, table_z + share * height)
+            point = np.array([centre[0], centre[1], min(z, hi[2])])
+            params = {
+                "azimuth": angle,
+                "thumb_up": up > 0,
+                "height_share": share,
+                "elevation_deg": math.degrees(tilt),
+            }
+        pos = _candidate(pts, rot, point, standoff, offset)
+        if pos is None:
+            continue
+        tf = np.eye(4)
+        tf[:3, :3], tf[:3, 3] = rot, pos
+        params.update(standoff=standoff, finger_offset=offset)
+        out.append(
+            GraspCandidate(
+                grasp_type, matrix_to_pose(tf), preshape, "top" if top else "side", params
+            )
+        )
+    return out

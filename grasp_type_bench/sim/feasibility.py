@@ -1,0 +1,138 @@
+"""Static feasibility of a grasp plan: the checks a motion planner (MoveIt in the paper's lab)
+makes before the robot moves, on a compiled scene.
+
+A plan is feasible when the arm reaches its whole path (pre-grasp, approach, lift), the robot is
+clear of the world at the pre-grasp and at every approach waypoint under the trial's own
+approach rule (:meth:`~grasp_type_bench.sim.executor.GraspExecutor.approach_violation`), and, at
+the grasp pose with the preshape, the hand keeps a clearance from the object and the table. The
+check places the robot statically (no physics), on a private copy of the scene's state, so a
+planner can test many candidates cheaply (about 1-3 ms each with the arm). The scene holds
+whatever the checker is given as the object: the true object (the privileged oracle) or the
+planner's own model of it (e.g. the perceived box).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from grasp_type_bench.sim import constants as C
+from grasp_type_bench.sim.executor import GraspExecutor
+
+__all__ = ["FEASIBILITY_REASONS", "Feasibility", "FeasibilityChecker"]
+
+#: Verdicts of :meth:`FeasibilityChecker.check` (``"feasible"`` when the plan passes).
+FEASIBILITY_REASONS: tuple[str, ...] = (
+    "feasible",
+    "unreachable",
+    "pregrasp_collision",
+    "approach_collision",
+    "grasp_clearance",
+)
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """Verdict of one plan.
+
+    Attributes:
+        reason: One of :data:`FEASIBILITY_REASONS`.
+        detail: What blocks it (a contact, a distance), empty when feasible.
+        object_clearance: Smallest hand-object distance at the grasp pose [m] (negative:
+            penetration), or None when the check stopped earlier.
+        table_clearance: Smallest hand-table distance at the grasp pose [m], or None.
+    """
+
+    reason: str
+    detail: str = ""
+    object_clearance: float | None = None
+    table_clearance: float | None = None
+
+    @property
+    def ok(self) -> bool:
+        """Whether the plan is feasible."""
+        return self.reason == "feasible"
+
+
+class FeasibilityChecker:
+    """Checks plans on the scene of an executor (its model, driver and trial settings).
+
+    Args:
+        executor: The executor of the scene to check in.
+        object_clearance: Smallest hand-object distance accepted at the grasp pose [m]
+            (0: touching is accepted, penetration is not).
+        table_clearance: Smallest hand-table distance accepted at the grasp pose [m].
+    """
+
+    def __init__(
+        self,
+        executor: GraspExecutor,
+        object_clearance: float = 0.0,
+        table_clearance: float = 0.005,
+    ) -> None:
+        self.executor = executor
+        self.object_clearance = float(object_clearance)
+        self.table_clearance = float(table_clearance)
+        model = executor.model
+        self._model = model
+        self._data = mujoco.MjData(model)
+        hand_bodies = {model.body(n).id for n in (*C.HAND_BODIES, C.HAND_ROOT_BODY)}
+        collides = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+        body = model.geom_bodyid
+        self._hand = np.flatnonzero(collides & np.isin(body, list(hand_bodies)))
+        self._object = np.flatnonzero(collides & (body == model.body(C.OBJECT_BODY).id))
+        self._table = np.array([model.geom(C.TABLE_GEOM).id])
+
+    def _min_distance(self, data: mujoco.MjData, others: np.ndarray, cap: float) -> float:
+        """Smallest signed distance between the hand's geoms and ``others`` (capped) [m]."""
+        best = cap
+        pos, rbound = data.geom_xpos, self._model.geom_rbound
+        for h in self._hand:
+            for o in others:
+                # bounding spheres first: most pairs are far apart
+                gap = float(np.linalg.norm(pos[h] - pos[o])) - rbound[h] - rbound[o]
+                if gap >= best:
+                    continue
+                best = min(best, float(mujoco.mj_geomDistance(self._model, data, h, o, best, None)))
+        return best
+
+    def check(
+        self, start: mujoco.MjData, palm_pose: np.ndarray, preshape: np.ndarray
+    ) -> Feasibility:
+        """Check one plan from the scene state ``start`` (not changed).
+
+        Args:
+            start: The scene's state the trial would start from (object at rest).
+            palm_pose: (7,) planned palm pose in the world [m, unit quaternion].
+            preshape: (8,) preshape joints [rad].
+        """
+        ex, cfg, data = self.executor, self.executor.config, self._data
+        mujoco.mj_copyData(data, self._model, start)
+        path = ex.palm_path(np.asarray(palm_pose, dtype=np.float64))
+        targets = ex.driver.plan(path)
+        if targets is None:
+            return Feasibility("unreachable")
+        hand = ex.hand_targets(np.asarray(preshape, dtype=np.float64))
+        targets, hit = ex.place_pregrasp(data, path, targets, hand)
+        if hit is not None:
+            return Feasibility("pregrasp_collision", hit.describe())
+        n = cfg.approach_waypoints
+        for k in range(1, n + 1):
+            ex.place(data, targets[k], hand)
+            hit = ex.approach_violation(data, cfg.backoff * (1.0 - k / n))
+            if hit is not None:
+                return Feasibility("approach_collision", hit.describe())
+        cap = 0.05
+        d_obj = self._min_distance(data, self._object, cap)
+        d_table = self._min_distance(data, self._table, cap)
+        if d_obj < self.object_clearance or d_table < self.table_clearance:
+            which = "object" if d_obj < self.object_clearance else "table"
+            return Feasibility(
+                "grasp_clearance",
+                f"hand-{which} distance {1000 * min(d_obj, d_table):.1f} mm at the grasp pose",
+                d_obj,
+                d_table,
+            )
+        return Feasibility("feasible", "", d_obj, d_table)
