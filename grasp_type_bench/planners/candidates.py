@@ -8,9 +8,13 @@ or a perceived cloud) and the table height. A candidate is a palm pose and a pre
 * **top** grasps approach straight down, the fingers pointing along a sampled horizontal
   direction; the palm ``standoff`` above the highest point under it.
 
-Along the fingers, the palm centre sits ``finger_offset`` behind the grasp point, so the finger
-bases (4.75 cm ahead of the palm centre on the Allegro) pass the object's centre line by
-``0.0475 - finger_offset`` and the fingers wrap around it. Each draw comes from the caller's
+Power grasps wrap the hand around the object: along the fingers, the palm centre sits
+``finger_offset`` behind the grasp point, so the finger bases (4.75 cm ahead of the palm centre on
+the Allegro) pass the object's centre line by ``0.0475 - finger_offset``. Precision grasps pinch
+it: the palm is placed so that the preshape's pinch point (midway between the thumb tip and the
+finger tips, where the pinch controller closes them:
+:func:`~grasp_type_bench.sim.pinch.pinch_point_in_palm`) lies on the grasp point, inside the
+object, ``pinch_depth`` below its top for top grasps. Each draw comes from the caller's
 generator, so the same seed gives the same candidates.
 """
 
@@ -25,6 +29,7 @@ import numpy as np
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.sim.constants import PRESHAPE_LIMITS
+from grasp_type_bench.sim.pinch import pinch_point_in_palm
 from grasp_type_bench.sim.poses import matrix_to_pose
 
 __all__ = ["CandidateConfig", "GraspCandidate", "sample_candidates"]
@@ -80,6 +85,8 @@ class CandidateConfig:
         finger_offset: Palm centre behind the grasp point along the fingers [m].
         side_height: Grasp point height as a share of the object's height (side grasps).
         side_min_height: Lowest grasp point above the table for side grasps [m].
+        pinch_depth: Depth of the pinch point below the object's top for precision top
+            grasps [m].
         side_elevation: Range of the approach's downward tilt of side grasps [deg] (0:
             horizontal); tilted approaches reach low objects with the palm.
         azimuth_span: With a robot position given, side grasps come from within this angle of
@@ -95,6 +102,7 @@ class CandidateConfig:
     finger_offset: tuple[float, float] = (0.01, 0.07)
     side_height: tuple[float, float] = (0.25, 0.75)
     side_min_height: float = 0.065
+    pinch_depth: tuple[float, float] = (0.01, 0.04)
     side_elevation: tuple[float, float] = (0.0, 45.0)
     azimuth_span: float = 110.0
     power_preshape: tuple[tuple[float, float], ...] = (
@@ -131,6 +139,7 @@ class CandidateConfig:
             "finger_offset",
             "side_height",
             "side_elevation",
+            "pinch_depth",
         ):
             object.__setattr__(self, name, _range(name, getattr(self, name)))
         lo, hi = PRESHAPE_LIMITS[:, 0], PRESHAPE_LIMITS[:, 1]
@@ -225,7 +234,9 @@ def sample_candidates(
         horizontal = np.array([math.cos(angle), math.sin(angle), 0.0])
         if top:
             rot = _frame(np.array([0.0, 0.0, -1.0]), horizontal)
-            point = np.array([centre[0], centre[1], hi[2]])
+            depth = float(rng.uniform(*cfg.pinch_depth))
+            z = hi[2] if power else max(hi[2] - depth, table_z + 0.5 * min(height, 0.02))
+            point = np.array([centre[0], centre[1], z])
             params: dict[str, Any] = {"azimuth": angle}
         else:
             up = 1.0 if rng.random() < 0.5 else -1.0
@@ -241,12 +252,16 @@ def sample_candidates(
                 "height_share": share,
                 "elevation_deg": math.degrees(tilt),
             }
-        pos = _candidate(pts, rot, point, standoff, offset)
-        if pos is None:
-            continue
+        if power:
+            pos = _candidate(pts, rot, point, standoff, offset)
+            if pos is None:
+                continue
+            params.update(standoff=standoff, finger_offset=offset)
+        else:
+            pos = point - rot @ pinch_point_in_palm(preshape)
+            params.update(grasp_point=[round(float(v), 4) for v in point])
         tf = np.eye(4)
         tf[:3, :3], tf[:3, 3] = rot, pos
-        params.update(standoff=standoff, finger_offset=offset)
         out.append(
             GraspCandidate(
                 grasp_type, matrix_to_pose(tf), preshape, "top" if top else "side", params

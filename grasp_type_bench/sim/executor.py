@@ -21,6 +21,7 @@ from grasp_type_bench.sim.driver import ArmDriver, FloatingDriver, RobotDriver
 from grasp_type_bench.sim.hand_control import FingerCloser
 from grasp_type_bench.sim.motion import path_point, profile
 from grasp_type_bench.sim.outcome import FailureReason, TrialOutcome
+from grasp_type_bench.sim.pinch import PinchCloser
 from grasp_type_bench.sim.poses import pose_to_matrix
 from grasp_type_bench.sim.trial_config import TrialConfig
 
@@ -198,6 +199,30 @@ class GraspExecutor:
         except SimUnstable as exc:
             return self._fail(data, planned, FailureReason.SIM_UNSTABLE, error=str(exc))
 
+    def _close(self, data: mujoco.MjData, grasp_type: GraspType, hand: np.ndarray) -> None:
+        """Close with the type's controller until every finger stopped (or the timeout), then
+        set the stiffened targets."""
+        cfg = self.config.close
+        steps = max(1, round(cfg.timeout / self._dt))
+        if grasp_type == GraspType.PRECISION and cfg.precision_mode == "pinch":
+            pinch = PinchCloser(self.model, data, hand, self._limits, cfg, self._dt)
+            for _ in range(steps):
+                data.ctrl[self._hand_act] = pinch.update(data)
+                self._chunk(data)
+                if pinch.done:
+                    break
+            data.ctrl[self._hand_act] = pinch.stiffen(data)
+            return
+        closer = FingerCloser(grasp_type, hand, self._limits, cfg, self._dt)
+        for _ in range(steps):
+            data.ctrl[self._hand_act] = closer.update(
+                data.qpos[self._hand_q], data.qvel[self._hand_v]
+            )
+            self._chunk(data)
+            if closer.done:
+                break
+        data.ctrl[self._hand_act] = closer.stiffen(data.qpos[self._hand_q])
+
     def _rise(self, data: mujoco.MjData) -> float:
         return float(data.xpos[self._object][2]) - self._rest_z
 
@@ -298,14 +323,7 @@ class GraspExecutor:
 
         # 3. close with the type's controller, then stiffen
         self._enter(data, "close")
-        closer = FingerCloser(grasp_type, hand, self._limits, cfg.close, self._dt)
-        for _ in range(max(1, round(cfg.close.timeout / self._dt))):
-            targets16 = closer.update(data.qpos[self._hand_q], data.qvel[self._hand_v])
-            data.ctrl[self._hand_act] = targets16
-            self._chunk(data)
-            if closer.done:
-                break
-        data.ctrl[self._hand_act] = closer.stiffen(data.qpos[self._hand_q])
+        self._close(data, grasp_type, hand)
         for _ in range(max(1, round(cfg.stiffen_time / self._dt))):
             self._chunk(data)
         if not self._contacts.hand_object(data):

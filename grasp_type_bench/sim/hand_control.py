@@ -26,13 +26,15 @@ import numpy as np
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 
-__all__ = ["CLOSING_JOINTS", "CloseConfig", "FingerCloser"]
+__all__ = ["CLOSING_JOINTS", "PRECISION_MODES", "CloseConfig", "FingerCloser"]
 
 #: Allegro joint indices closed by each grasp type's controller.
 CLOSING_JOINTS: dict[GraspType, tuple[int, ...]] = {
     GraspType.POWER: (1, 2, 3, 5, 6, 7, 9, 10, 11, 14, 15),
     GraspType.PRECISION: (1, 2, 5, 6, 9, 10, 14, 15),
 }
+#: Precision controllers (:attr:`CloseConfig.precision_mode`).
+PRECISION_MODES: tuple[str, ...] = ("pinch", "joint")
 #: Finger of each Allegro joint index (0 index, 1 middle, 2 ring, 3 thumb).
 FINGER_OF_JOINT: tuple[int, ...] = tuple(i // 4 for i in range(16))
 
@@ -55,6 +57,15 @@ class CloseConfig:
             finger.
         timeout: Longest closing phase [s].
         squeeze: Angle past the stop angle the targets are set to when stiffening [rad].
+        precision_mode: The precision controller: ``"pinch"`` (default, fingertip space:
+            :class:`~grasp_type_bench.sim.pinch.PinchCloser`) or ``"joint"`` (the paper's:
+            constant joint speeds, this class).
+        pinch_fingers: Fingers that pinch against the thumb (``"pinch"`` mode).
+        pinch_speed: Speed of the fingertip targets toward the pinch point [m/s].
+        pinch_lead: Largest distance of a fingertip target ahead of its tip [m].
+        pinch_stall_speed: A tip with a pinned target has stalled below this speed [m/s].
+        pinch_overshoot: A tip that misses stops this far past the pinch point [m].
+        pinch_squeeze: Distance past the contact the tip targets are set to when stiffening [m].
     """
 
     finger_speed: float = 1.6
@@ -65,6 +76,13 @@ class CloseConfig:
     stall_steps: int = 3
     timeout: float = 2.5
     squeeze: float = 0.3
+    precision_mode: str = "pinch"
+    pinch_fingers: tuple[str, ...] = ("index", "middle", "ring")
+    pinch_speed: float = 0.15
+    pinch_lead: float = 0.01
+    pinch_stall_speed: float = 0.01
+    pinch_overshoot: float = 0.02
+    pinch_squeeze: float = 0.06
 
     def __post_init__(self) -> None:
         for name in (
@@ -75,6 +93,11 @@ class CloseConfig:
             "pin_tolerance",
             "timeout",
             "squeeze",
+            "pinch_speed",
+            "pinch_lead",
+            "pinch_stall_speed",
+            "pinch_overshoot",
+            "pinch_squeeze",
         ):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"CloseConfig.{name} must be > 0, got {getattr(self, name)!r}")
@@ -85,6 +108,22 @@ class CloseConfig:
             )
         if self.stall_steps < 1:
             raise ConfigError(f"CloseConfig.stall_steps must be >= 1, got {self.stall_steps!r}")
+        if self.precision_mode not in PRECISION_MODES:
+            raise ConfigError(
+                f"CloseConfig.precision_mode {self.precision_mode!r} unknown; valid: "
+                f"{list(PRECISION_MODES)}"
+            )
+        fingers = tuple(self.pinch_fingers)
+        if (
+            not fingers
+            or len(set(fingers)) != len(fingers)
+            or any(f not in ("index", "middle", "ring") for f in fingers)
+        ):
+            raise ConfigError(
+                "CloseConfig.pinch_fingers must be distinct names among 'index', 'middle', "
+                f"'ring', got {self.pinch_fingers!r}"
+            )
+        object.__setattr__(self, "pinch_fingers", fingers)
 
 
 class FingerCloser:
