@@ -8,7 +8,8 @@ trial's start state. Printed: the share of feasible candidates that succeed, bes
 of poses where one of the first k feasible candidates succeeds, k = 1, 4, 8), the failure split of
 the simulated candidates, correct execution among lifts, and per object. ``--trial`` takes
 ``TrialConfig`` fields as JSON (e.g. ``'{"close": {"precision_mode": "joint"}}'`` for the paper's
-precision controller), ``--physics`` a physics protocol name or JSON fields.
+precision controller), ``--physics`` a physics protocol name or JSON fields, ``--sampler``
+``CandidateConfig`` fields as JSON.
 
 Run: ``python benchmarks/bench_grasp_ceiling.py --type precision [--arm|--floating]
 [--poses 5] [--per-pose 8] [--trial JSON] [--json PATH]``.
@@ -48,7 +49,8 @@ def run(args: argparse.Namespace) -> dict:
         trial=json.loads(args.trial) if args.trial else None,
         physics=json.loads(args.physics) if args.physics.startswith("{") else args.physics,
     )
-    oracle = OraclePlanner()
+    oracle = OraclePlanner(sampler=json.loads(args.sampler) if args.sampler else None)
+    kinds: dict[str, Counter[str]] = {}
     outcomes: Counter[str] = Counter()
     per_object: dict[str, list[int]] = {}
     best = {1: 0, 4: 0, 8: 0}
@@ -75,6 +77,7 @@ def run(args: argparse.Namespace) -> dict:
                 if not priv.check(cand.palm_pose, cand.preshape).ok:
                     continue
                 out = priv.simulate(cand.to_action())
+                kinds.setdefault(cand.kind, Counter())[out["failure_reason"]] += 1
                 results.append(out)
                 outcomes[out["failure_reason"]] += 1
                 lifts += out["lift_success"]
@@ -97,6 +100,7 @@ def run(args: argparse.Namespace) -> dict:
         "failures": dict(outcomes),
         "correct_execution": correct / max(1, lifts),
         "per_object": per_object,
+        "per_kind": {k: dict(v) for k, v in kinds.items()},
     }
 
 
@@ -111,6 +115,7 @@ def main() -> None:
     parser.add_argument("--candidates", type=int, default=96)
     parser.add_argument("--trial", default=None)
     parser.add_argument("--physics", default="v2")
+    parser.add_argument("--sampler", default=None, help="CandidateConfig fields as JSON")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
     start = time.perf_counter()
@@ -127,6 +132,9 @@ def main() -> None:
         f"failures: {res['failures']}; correct execution among lifts: "
         f"{100 * res['correct_execution']:.1f} %"
     )
+    for kind, counts in res["per_kind"].items():
+        total = sum(counts.values())
+        print(f"  {kind}: {counts.get('none', 0)}/{total} successful; {counts}")
     for oid, (s, n, p) in res["per_object"].items():
         print(f"  {oid}: {s}/{n} candidates, {p}/{args.poses} poses")
     print(f"wall {res['wall_s']:.0f} s")

@@ -57,6 +57,11 @@ class PhysicsProtocol:
         object_solimp: Contact impedance for object contacts.
         object_priority: Geom priority of object geoms (so their contact parameters win).
         hand_friction: Sliding friction of the hand's geoms (paper simulation: mu = 1.0).
+        tip_contact: Contact parameters of the fingertip spheres, as a dict with any of
+            ``condim``, ``friction`` (sliding, torsional, rolling), ``solref``, ``solimp``;
+            given, the tips win over the object's parameters (geom priority above
+            ``object_priority``), so tip-object contacts use them (the real hand's soft
+            silicone tips). None: the tips are like every other hand geom.
         floating_weld_solref: Time constant and damping ratio of the floating hand's weld to
             its mocap body [s, -].
         floating_weld_anchor: Point of the floating hand's base (its frame) [m] that the weld
@@ -79,6 +84,7 @@ class PhysicsProtocol:
     object_solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     object_priority: int = 1
     hand_friction: float = 1.0
+    tip_contact: dict[str, Any] | None = None
     floating_weld_solref: tuple[float, float] = (0.01, 1.0)
     floating_weld_anchor: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
@@ -110,6 +116,33 @@ class PhysicsProtocol:
             "floating_weld_anchor",
         ):
             object.__setattr__(self, field, tuple(float(v) for v in getattr(self, field)))
+        self._check_tip_contact()
+
+    def _check_tip_contact(self) -> None:
+        if self.tip_contact is None:
+            return
+        tip = dict(self.tip_contact)
+        valid = {"condim", "friction", "solref", "solimp"}
+        unknown = sorted(set(tip) - valid)
+        if unknown:
+            raise ConfigError(f"tip_contact keys {unknown} unknown; valid: {sorted(valid)}")
+        if "condim" in tip and tip["condim"] not in (1, 3, 4, 6):
+            raise ConfigError(f"tip_contact condim must be 1, 3, 4 or 6, got {tip['condim']!r}")
+        for key, size in (("friction", 3), ("solref", 2), ("solimp", 5)):
+            if key in tip:
+                values = [float(v) for v in tip[key]]
+                if len(values) != size:
+                    raise ConfigError(f"tip_contact {key} needs {size} numbers, got {tip[key]!r}")
+                tip[key] = values
+        object.__setattr__(self, "tip_contact", tip)
+
+    def apply_tip_contacts(self, geom: mujoco.MjsGeom) -> None:
+        """Contact parameters of one fingertip geom (no change when ``tip_contact`` is None)."""
+        if self.tip_contact is None:
+            return
+        geom.priority = self.object_priority + 1
+        for key, value in self.tip_contact.items():
+            setattr(geom, key, value)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form (tuples become lists)."""

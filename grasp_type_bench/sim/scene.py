@@ -82,6 +82,8 @@ def _add_hand(spec: mujoco.MjSpec, parent: mujoco.MjsBody, physics: PhysicsProto
         body.gravcomp = 1.0  # the Allegro's own controller compensates gravity
         for geom in body.geoms:
             geom.friction = [physics.hand_friction, *list(geom.friction)[1:]]
+    for name in C.FINGERTIP_GEOMS:
+        physics.apply_tip_contacts(spec.geom(name))
     spec.add_exclude(bodyname1=C.HAND_ROOT_BODY, bodyname2=C.PALM_BODY)
 
 
