@@ -85,8 +85,17 @@ class CandidateConfig:
         finger_offset: Palm centre behind the grasp point along the fingers [m].
         side_height: Grasp point height as a share of the object's height (side grasps).
         side_min_height: Lowest grasp point above the table for side grasps [m].
+        surface_point_share: Share of candidates centred on an object point (moved
+            ``surface_inset`` toward the object's centre line) rather than on the centre line
+            itself: rims, handles and wings, graspable away from the middle.
+        surface_inset: How far such a point is moved inward [m].
+        power_wrap_share: Share of power candidates placed to wrap the object (palm
+            ``power_standoff`` from its surface); the others put the grasp point between the
+            thumb and the finger tips, nearer the palm than a pinch (for low and thin objects).
         pinch_depth: Depth of the pinch point below the object's top for precision top
-            grasps [m].
+            grasps [m], at most half the object's height (measured: pinches 1-4 cm below the
+            top of the paper objects held in 38 % of the feasible candidates, 4-8 cm in 70 %,
+            ``benchmarks/bench_grasp_ceiling.py``).
         side_elevation: Range of the approach's downward tilt of side grasps [deg] (0:
             horizontal); tilted approaches reach low objects with the palm.
         azimuth_span: With a robot position given, side grasps come from within this angle of
@@ -102,7 +111,10 @@ class CandidateConfig:
     finger_offset: tuple[float, float] = (0.01, 0.07)
     side_height: tuple[float, float] = (0.25, 0.75)
     side_min_height: float = 0.065
-    pinch_depth: tuple[float, float] = (0.01, 0.04)
+    surface_point_share: float = 0.3
+    surface_inset: float = 0.01
+    power_wrap_share: float = 0.6
+    pinch_depth: tuple[float, float] = (0.04, 0.08)
     side_elevation: tuple[float, float] = (0.0, 45.0)
     azimuth_span: float = 110.0
     power_preshape: tuple[tuple[float, float], ...] = (
@@ -127,8 +139,11 @@ class CandidateConfig:
     )
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.top_share <= 1.0:
-            raise ConfigError(f"CandidateConfig.top_share must be in [0, 1], got {self.top_share}")
+        for name in ("top_share", "surface_point_share", "power_wrap_share"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ConfigError(
+                    f"CandidateConfig.{name} must be in [0, 1], got {getattr(self, name)!r}"
+                )
         if not 0.0 < self.azimuth_span <= 180.0:
             raise ConfigError(
                 f"CandidateConfig.azimuth_span must be in (0, 180] deg, got {self.azimuth_span}"
@@ -190,6 +205,30 @@ def _candidate(
     return np.asarray(start + rot[:, 0] * (gap - standoff))
 
 
+def _grasp_point(
+    pts: np.ndarray,
+    centre: np.ndarray,
+    z: float,
+    band: float,
+    surface: bool,
+    inset: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """The point the grasp is centred on: on the object's vertical centre line at height ``z``,
+    or (``surface``) an object point within ``band`` of that height, moved ``inset`` toward the
+    centre line (a rim, a handle, a wing: parts a hand can pinch away from the middle)."""
+    if surface:
+        near = pts[np.abs(pts[:, 2] - z) <= band]
+        if len(near):
+            p = near[int(rng.integers(len(near)))].copy()
+            inward = centre[:2] - p[:2]
+            dist = float(np.linalg.norm(inward))
+            if dist > 1e-9:
+                p[:2] += inward / dist * min(inset, dist)
+            return p
+    return np.array([centre[0], centre[1], z])
+
+
 def sample_candidates(
     points: np.ndarray,
     table_z: float,
@@ -231,12 +270,14 @@ def sample_candidates(
         standoff = float(rng.uniform(*standoffs))
         offset = float(rng.uniform(*cfg.finger_offset))
         preshape = rng.uniform(ranges[:, 0], ranges[:, 1])
+        surface = bool(rng.random() < cfg.surface_point_share)
+        wrap = power and bool(rng.random() < cfg.power_wrap_share)
         horizontal = np.array([math.cos(angle), math.sin(angle), 0.0])
         if top:
             rot = _frame(np.array([0.0, 0.0, -1.0]), horizontal)
             depth = float(rng.uniform(*cfg.pinch_depth))
-            z = hi[2] if power else max(hi[2] - depth, table_z + 0.5 * min(height, 0.02))
-            point = np.array([centre[0], centre[1], z])
+            # a pinch deep enough to reach vertical walls, at most halfway down the object
+            z = hi[2] if wrap else max(hi[2] - depth, table_z + 0.5 * height)
             params: dict[str, Any] = {"azimuth": angle}
         else:
             up = 1.0 if rng.random() < 0.5 else -1.0
@@ -244,22 +285,27 @@ def sample_candidates(
             approach = -horizontal * math.cos(tilt) - np.array([0.0, 0.0, math.sin(tilt)])
             rot = _frame(approach, np.cross(approach, np.array([0.0, 0.0, up])))
             share = float(rng.uniform(*cfg.side_height))
-            z = max(table_z + cfg.side_min_height, table_z + share * height)
-            point = np.array([centre[0], centre[1], min(z, hi[2])])
+            z = min(max(table_z + cfg.side_min_height, table_z + share * height), hi[2])
             params = {
                 "azimuth": angle,
                 "thumb_up": up > 0,
                 "height_share": share,
                 "elevation_deg": math.degrees(tilt),
             }
-        if power:
+        point = _grasp_point(pts, centre, z, 0.02, surface, cfg.surface_inset, rng)
+        if wrap:
             pos = _candidate(pts, rot, point, standoff, offset)
             if pos is None:
                 continue
             params.update(standoff=standoff, finger_offset=offset)
         else:
-            pos = point - rot @ pinch_point_in_palm(preshape)
-            params.update(grasp_point=[round(float(v), 4) for v in point])
+            # the grasp point between the thumb and the finger tips: at the pinch point for a
+            # pinch, nearer the palm for a power grasp (the fingers curl around it)
+            reach = 1.0 if not power else float(rng.uniform(0.5, 1.0))
+            pos = point - rot @ (reach * pinch_point_in_palm(preshape))
+            params.update(reach=reach)
+        params.update(placement="wrap" if wrap else "centre", surface_point=surface)
+        params.update(grasp_point=[round(float(v), 4) for v in point])
         tf = np.eye(4)
         tf[:3, :3], tf[:3, 3] = rot, pos
         out.append(

@@ -48,7 +48,8 @@ class OraclePlanner:
         k: Largest number of feasible candidates simulated per plan.
         candidates: Candidates sampled per plan (feasible or not).
         object_clearance: Smallest hand-object distance at the grasp pose [m].
-        table_clearance: Smallest hand-table distance at the grasp pose [m].
+        table_clearance: Smallest palm-table distance at the grasp pose [m]
+            (:class:`~grasp_type_bench.sim.feasibility.FeasibilityChecker`).
         sampler: Fields of :class:`~grasp_type_bench.planners.candidates.CandidateConfig`.
         seed: Seed of the sampling (same as :meth:`reset`).
 
@@ -135,7 +136,10 @@ class OraclePlanner:
         found = None
         for cand in cands:
             check = privileged.check(
-                cand.palm_pose, cand.preshape, self.object_clearance, self.table_clearance
+                cand.palm_pose,
+                cand.preshape,
+                self.object_clearance,
+                self.table_clearance,
             )
             verdicts[check.reason] = verdicts.get(check.reason, 0) + 1
             if not check.ok:

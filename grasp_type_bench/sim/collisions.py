@@ -27,12 +27,15 @@ class RobotContact:
         body: The robot body's name (``hand/thumb_link3``).
         other: ``"table"`` or ``"object"``.
         depth: Penetration depth [m] (> 0: overlapping).
+        digit: Whether the robot body is a finger or thumb link (the hand's compliant part:
+            its joints yield to a contact, the palm and the arm do not).
     """
 
     part: str
     body: str
     other: str
     depth: float
+    digit: bool = False
 
     def describe(self) -> str:
         """``"hand/thumb_link3/object (1.2 mm)"``."""
@@ -54,6 +57,8 @@ class RobotWorldContacts:
         self._part = {**{b: "hand" for b in hand}, **{b: "arm" for b in arm_ids}}
         self._other = {model.body(C.OBJECT_BODY).id: "object", model.body(C.TABLE_BODY).id: "table"}
         self._names = {b: model.body(b).name for b in self._part}
+        palm = {model.body(C.PALM_BODY).id, model.body(C.HAND_ROOT_BODY).id}
+        self._digit = {b for b in hand if b not in palm}
 
     def scan(self, data: mujoco.MjData) -> list[RobotContact]:
         """Every robot contact with the table or the object in ``data`` (after a forward pass)."""
@@ -65,7 +70,8 @@ class RobotWorldContacts:
             for a, b in ((b1, b2), (b2, b1)):
                 if a in self._part and b in self._other:
                     part, name, other = self._part[a], self._names[a], self._other[b]
-                    out.append(RobotContact(part, name, other, -float(con.dist)))
+                    depth = -float(con.dist)
+                    out.append(RobotContact(part, name, other, depth, a in self._digit))
         return out
 
     @staticmethod

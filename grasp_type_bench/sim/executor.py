@@ -96,19 +96,32 @@ class GraspExecutor:
         if phase == "pre_grasp" and self.observer is not None:
             self.observer(data, phase)
 
-    def approach_violation(self, data: mujoco.MjData, remaining: float) -> RobotContact | None:
+    def approach_violation(
+        self, data: mujoco.MjData, remaining: float, placed: bool = False
+    ) -> RobotContact | None:
         """The contact that fails the approach with ``remaining`` [m] of it left, or None.
 
-        Arm contact with the table or the object always fails; hand-table contact deeper than
-        ``table_penetration_max``; hand-object contact with more than ``grazing_distance`` of
-        the approach left (closer, touching the object is part of grasping it).
+        Arm contact with the table or the object always fails; palm-table contact deeper than
+        ``table_penetration_max``, and finger-table contact deeper than
+        ``digit_table_penetration_max`` (None: any: the fingers' servos yield to the table);
+        hand-object contact with more than ``grazing_distance`` of the approach left (closer,
+        touching the object is part of grasping it).
+
+        Args:
+            data: The scene's data after a forward pass.
+            remaining: Approach distance still ahead [m].
+            placed: The robot was placed there, not moved (the pre-grasp): a finger in the
+                table has not yielded, so ``table_penetration_max`` holds for it too.
         """
         cfg = self.config
+        digit_max = cfg.table_penetration_max if placed else cfg.digit_table_penetration_max
         for c in self._world.scan(data):
             if c.part == "arm":
                 return c
-            if c.other == "table" and c.depth > cfg.table_penetration_max:
-                return c
+            if c.other == "table":
+                limit = digit_max if c.digit else cfg.table_penetration_max
+                if limit is not None and c.depth > limit:
+                    return c
             if c.other == "object" and remaining > cfg.grazing_distance + 1e-9:
                 return c
         return None
@@ -131,7 +144,7 @@ class GraspExecutor:
         def free(arm_target: np.ndarray) -> bool:
             mujoco.mj_copyData(scratch, self.model, data)
             self.place(scratch, arm_target, hand)
-            return self.approach_violation(scratch, self.config.backoff) is None
+            return self.approach_violation(scratch, self.config.backoff, placed=True) is None
 
         return free
 
@@ -272,7 +285,7 @@ class GraspExecutor:
             hand: (16,) hand joint targets of the preshape (:meth:`hand_targets`).
         """
         self.place(data, targets[0], hand)
-        hit = self.approach_violation(data, self.config.backoff)
+        hit = self.approach_violation(data, self.config.backoff, placed=True)
         if hit is not None and hit.part == "arm":
             # Only the arm is in the way: choose another arm configuration for the same palm
             # path, as a collision-free motion planner would (the IK restarts, in order).
@@ -280,7 +293,7 @@ class GraspExecutor:
             if others is not None:
                 targets = others
                 self.place(data, targets[0], hand)
-                hit = self.approach_violation(data, self.config.backoff)
+                hit = self.approach_violation(data, self.config.backoff, placed=True)
         return targets, hit
 
     def _execute(

@@ -63,7 +63,12 @@ class FeasibilityChecker:
         executor: The executor of the scene to check in.
         object_clearance: Smallest hand-object distance accepted at the grasp pose [m]
             (0: touching is accepted, penetration is not).
-        table_clearance: Smallest hand-table distance accepted at the grasp pose [m].
+        table_clearance: Smallest palm-table (or hand-table, see above) distance accepted at the
+            grasp pose [m].
+    The approach waypoints are checked with the trial's own rule (so fingers may touch the
+    table when the trial lets them yield to it); at the grasp pose the palm keeps
+    ``table_clearance`` from the table, and with ``digit_table_penetration_max`` set (no
+    yielding) the fingers too.
     """
 
     def __init__(
@@ -75,6 +80,7 @@ class FeasibilityChecker:
         self.executor = executor
         self.object_clearance = float(object_clearance)
         self.table_clearance = float(table_clearance)
+        self._yield = executor.config.digit_table_penetration_max is None
         model = executor.model
         self._model = model
         self._data = mujoco.MjData(model)
@@ -82,14 +88,18 @@ class FeasibilityChecker:
         collides = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
         body = model.geom_bodyid
         self._hand = np.flatnonzero(collides & np.isin(body, list(hand_bodies)))
+        palm = [model.body(C.PALM_BODY).id, model.body(C.HAND_ROOT_BODY).id]
+        self._palm = np.flatnonzero(collides & np.isin(body, palm))
         self._object = np.flatnonzero(collides & (body == model.body(C.OBJECT_BODY).id))
         self._table = np.array([model.geom(C.TABLE_GEOM).id])
 
-    def _min_distance(self, data: mujoco.MjData, others: np.ndarray, cap: float) -> float:
-        """Smallest signed distance between the hand's geoms and ``others`` (capped) [m]."""
+    def _min_distance(
+        self, data: mujoco.MjData, mine: np.ndarray, others: np.ndarray, cap: float
+    ) -> float:
+        """Smallest signed distance between the geoms ``mine`` and ``others`` (capped) [m]."""
         best = cap
         pos, rbound = data.geom_xpos, self._model.geom_rbound
-        for h in self._hand:
+        for h in mine:
             for o in others:
                 # bounding spheres first: most pairs are far apart
                 gap = float(np.linalg.norm(pos[h] - pos[o])) - rbound[h] - rbound[o]
@@ -115,6 +125,7 @@ class FeasibilityChecker:
         if targets is None:
             return Feasibility("unreachable")
         hand = ex.hand_targets(np.asarray(preshape, dtype=np.float64))
+        # the trial teleports the robot to the pre-grasp: no finger may be in the table there
         targets, hit = ex.place_pregrasp(data, path, targets, hand)
         if hit is not None:
             return Feasibility("pregrasp_collision", hit.describe())
@@ -125,8 +136,9 @@ class FeasibilityChecker:
             if hit is not None:
                 return Feasibility("approach_collision", hit.describe())
         cap = 0.05
-        d_obj = self._min_distance(data, self._object, cap)
-        d_table = self._min_distance(data, self._table, cap)
+        d_obj = self._min_distance(data, self._hand, self._object, cap)
+        near_table = self._palm if self._yield else self._hand
+        d_table = self._min_distance(data, near_table, self._table, cap)
         if d_obj < self.object_clearance or d_table < self.table_clearance:
             which = "object" if d_obj < self.object_clearance else "table"
             return Feasibility(

@@ -66,6 +66,9 @@ class CloseConfig:
         pinch_stall_speed: A tip with a pinned target has stalled below this speed [m/s].
         pinch_overshoot: A tip that misses stops this far past the pinch point [m].
         pinch_squeeze: Distance past the contact the tip targets are set to when stiffening [m].
+        pinch_grip: Largest lead of a closing joint's target over the joint when the pinch
+            stiffens [rad]; at the servos' gain (3 N m/rad) 0.4 rad asks for more than their
+            0.7 N m limit, so they push at the limit.
     """
 
     finger_speed: float = 1.6
@@ -83,6 +86,7 @@ class CloseConfig:
     pinch_stall_speed: float = 0.01
     pinch_overshoot: float = 0.02
     pinch_squeeze: float = 0.06
+    pinch_grip: float = 0.4
 
     def __post_init__(self) -> None:
         for name in (
@@ -98,6 +102,7 @@ class CloseConfig:
             "pinch_stall_speed",
             "pinch_overshoot",
             "pinch_squeeze",
+            "pinch_grip",
         ):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"CloseConfig.{name} must be > 0, got {getattr(self, name)!r}")

@@ -62,6 +62,10 @@ class PhysicsProtocol:
             given, the tips win over the object's parameters (geom priority above
             ``object_priority``), so tip-object contacts use them (the real hand's soft
             silicone tips). None: the tips are like every other hand geom.
+        table_solref: Contact time constant and damping ratio of the table top [s, -], set with
+            the object's priority so that it governs the hand-table contacts too; None keeps
+            MuJoCo's default (0.02 s), under which the light finger links sink centimetres into
+            the table at the force their servos push with.
         floating_weld_solref: Time constant and damping ratio of the floating hand's weld to
             its mocap body [s, -].
         floating_weld_anchor: Point of the floating hand's base (its frame) [m] that the weld
@@ -84,7 +88,10 @@ class PhysicsProtocol:
     object_solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     object_priority: int = 1
     hand_friction: float = 1.0
-    tip_contact: dict[str, Any] | None = None
+    tip_contact: dict[str, Any] | None = dataclasses.field(
+        default_factory=lambda: {"condim": 4, "friction": [1.5, 0.02, 0.0001]}
+    )
+    table_solref: tuple[float, float] | None = (0.008, 1.0)
     floating_weld_solref: tuple[float, float] = (0.01, 1.0)
     floating_weld_anchor: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
@@ -117,6 +124,8 @@ class PhysicsProtocol:
         ):
             object.__setattr__(self, field, tuple(float(v) for v in getattr(self, field)))
         self._check_tip_contact()
+        if self.table_solref is not None:
+            object.__setattr__(self, "table_solref", tuple(float(v) for v in self.table_solref))
 
     def _check_tip_contact(self) -> None:
         if self.tip_contact is None:
@@ -135,6 +144,13 @@ class PhysicsProtocol:
                     raise ConfigError(f"tip_contact {key} needs {size} numbers, got {tip[key]!r}")
                 tip[key] = values
         object.__setattr__(self, "tip_contact", tip)
+
+    def apply_table_contacts(self, geom: mujoco.MjsGeom) -> None:
+        """Contact parameters of the table top (no change when ``table_solref`` is None)."""
+        if self.table_solref is None:
+            return
+        geom.priority = self.object_priority
+        geom.solref = list(self.table_solref)
 
     def apply_tip_contacts(self, geom: mujoco.MjsGeom) -> None:
         """Contact parameters of one fingertip geom (no change when ``tip_contact`` is None)."""
@@ -178,7 +194,13 @@ class PhysicsProtocol:
 DEFAULT_PHYSICS = PhysicsProtocol()
 
 #: Named protocols, as ``physics="v0"`` etc. accepts them.
-_V1 = PhysicsProtocol(name="v1", timestep=0.004, floating_weld_anchor=(0.0, 1.0, 0.0))
+_V1 = PhysicsProtocol(
+    name="v1",
+    timestep=0.004,
+    floating_weld_anchor=(0.0, 1.0, 0.0),
+    tip_contact=None,
+    table_solref=None,
+)
 PHYSICS_PROTOCOLS: dict[str, PhysicsProtocol] = {
     "v0": dataclasses.replace(_V1, name="v0", timestep=0.002, object_solref=(0.004, 1.0)),
     "v1": _V1,

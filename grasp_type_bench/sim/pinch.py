@@ -17,7 +17,7 @@ joints, but in fingertip space, as a pinch does:
 3. A tip stops when it stalls against the object (slower than ``pinch_stall_speed`` with its
    target pinned ahead) or passes ``P`` by ``pinch_overshoot``; a stopped tip keeps pushing.
 4. Stiffening sets each tip's target ``pinch_squeeze`` past its contact along its closing line
-   (each joint target at most ``squeeze`` ahead, so the servos push at up to their force
+   (each joint target at most ``pinch_grip`` ahead, so the servos push at their force
    limit): opposed tips squeeze the object between them (internal forces), not into the table.
 """
 
@@ -178,5 +178,5 @@ class PinchCloser:
         tips = np.array([data.site_xpos[s] for s in self._site])
         cfg = self._config
         for k in range(len(self._digits)):
-            self._step_joints(data, k, tips[k] + cfg.pinch_squeeze * self._dir[k], cfg.squeeze)
+            self._step_joints(data, k, tips[k] + cfg.pinch_squeeze * self._dir[k], cfg.pinch_grip)
         return self._targets

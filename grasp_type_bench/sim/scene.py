@@ -155,6 +155,7 @@ def compose_scene(
         C.TABLE_SIZE[1] / 2.0,
         C.TABLE_TOP_Z / 2.0,
     ]
+    physics.apply_table_contacts(spec.geom(C.TABLE_GEOM))
     _add_camera(spec, camera or CameraConfig())
     if arm:
         _add_arm(spec, physics)

@@ -37,9 +37,12 @@ class TrialConfig:
         grazing_distance: Hand-object contact during the last this much of the approach is
             allowed: a real hand touches what it is about to grasp [m]. Earlier hand-object
             contact fails the trial (``approach_collision``).
-        table_penetration_max: Deepest hand-table contact tolerated during the pre-grasp and
-            the approach [m]; deeper fails the trial. Arm contact with the table or the object
-            always fails.
+        table_penetration_max: Deepest palm-table contact tolerated during the pre-grasp and
+            the approach, and finger-table contact at the pre-grasp [m]; deeper fails the trial.
+            Arm contact with the table or the object always fails.
+        digit_table_penetration_max: Deepest finger-table contact tolerated during the
+            approach [m], or None (default): any, the fingers' force-limited servos yield to
+            the table as a real hand's do when it picks up a low object.
         close: Closing-controller parameters.
         type_rule: Executed-type thresholds.
     """
@@ -59,6 +62,7 @@ class TrialConfig:
     motion_profile: str = "min_jerk"
     grazing_distance: float = 0.02
     table_penetration_max: float = 0.003
+    digit_table_penetration_max: float | None = None
     close: CloseConfig = field(default_factory=CloseConfig)
     type_rule: TypeRule = field(default_factory=TypeRule)
 
@@ -79,7 +83,9 @@ class TrialConfig:
         ):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"TrialConfig.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("grazing_distance", "table_penetration_max"):
+        for name in ("grazing_distance", "table_penetration_max", "digit_table_penetration_max"):
+            if name == "digit_table_penetration_max" and self.digit_table_penetration_max is None:
+                continue
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"TrialConfig.{name} must be >= 0, got {getattr(self, name)!r}")
         if self.motion_profile not in PROFILES:
