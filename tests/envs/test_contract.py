@@ -108,7 +108,7 @@ def test_step_before_reset_raises() -> None:
         (
             "grasp_type",
             7,
-            r"action\['grasp_type'\] = 7 is invalid; valid: 0 \(precision\), 1 \(power\)",
+            r"action\['grasp_type'\] = 7 \(int\) is invalid; valid: 0 \(precision\), 1 \(power\)",
         ),
         (
             "palm_pose",
