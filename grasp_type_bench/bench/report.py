@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from grasp_type_bench._atomic import write_text_atomic
 from grasp_type_bench.bench.formats import FORMATS, render, render_table
 from grasp_type_bench.bench.store import read_results
 from grasp_type_bench.bench.tables import Report, build_report
@@ -39,10 +40,8 @@ def load_report(
 
 
 def _write(path: Path, text: str) -> Path:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    # a unique temporary name: two report commands on one directory never collide
+    return write_text_atomic(path, text)
 
 
 def write_report(

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+from grasp_type_bench._atomic import write_bytes_atomic
 from grasp_type_bench.bench.errors import (
     ProtocolMismatchError,
     RecordSchemaError,
@@ -221,12 +222,8 @@ class ResultStore:
     def _open_locked(cls, directory: Path, wanted: StoreHeader) -> ResultStore:
         path = directory / RESULTS_FILE
         if not path.exists():
-            tmp = directory / f".{RESULTS_FILE}.tmp"
-            with open(tmp, "wb") as fh:
-                fh.write(canonical_json(wanted.to_dict()).encode("utf-8") + b"\n")
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
+            first_line = canonical_json(wanted.to_dict()).encode("utf-8") + b"\n"
+            write_bytes_atomic(path, first_line, fsync=True)
             _fsync_dir(directory)
         header, records, cut, torn = _parse(path)
         _check_same(header, wanted, path)

@@ -7,13 +7,13 @@ moment leaves only whole files (see :mod:`grasp_type_bench.learning.collection`)
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from grasp_type_bench._atomic import atomic_file, is_temp_file, write_text_atomic
 from grasp_type_bench.learning.dataset import GraspDataset
 from grasp_type_bench.learning.errors import DatasetError
 
@@ -39,14 +39,12 @@ UNPLANNED_DIR = "unplanned"
 
 
 def _atomic_savez(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]
-    os.replace(tmp, path)
+    with atomic_file(path) as fh:
+        np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
 
 
 def _next_shard(directory: Path) -> int:
-    names = [p.name for p in directory.glob("shard-*.npz") if not p.name.endswith(".tmp.npz")]
+    names = [p.name for p in directory.glob("shard-*.npz") if not is_temp_file(p)]
     return 1 + max((int(n[6:12]) for n in names), default=-1)
 
 
@@ -65,9 +63,7 @@ def check_manifest(out_dir: Path, manifest: dict[str, Any]) -> None:
         if any(out_dir.glob("shard-*.npz")):
             raise DatasetError(f"{out_dir} holds shards but no {MANIFEST_NAME}; not resumable")
         out_dir.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-        os.replace(tmp, path)
+        write_text_atomic(path, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
         return
     stored = json.loads(path.read_text())
     diffs = [k for k in manifest if stored.get(k) != manifest[k]]
@@ -84,7 +80,7 @@ def stored_trials(out_dir: str | Path) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     for directory in (out_dir, out_dir / UNPLANNED_DIR):
         for path in sorted(directory.glob("shard-*.npz")):
-            if path.name.endswith(".tmp.npz"):
+            if is_temp_file(path):
                 continue
             with np.load(path, allow_pickle=False) as data:
                 success = data.get("label", None)

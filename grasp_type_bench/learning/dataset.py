@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from grasp_type_bench._atomic import atomic_file, is_temp_file
 from grasp_type_bench.configs import canonical_json
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.learning.errors import DatasetError, InsufficientDataError
@@ -239,10 +240,8 @@ class GraspDataset:
         if self.execution_protocol is not None:
             arrays["execution_protocol"] = np.array(canonical_json(self.execution_protocol))
         arrays.update({_EXTRA_PREFIX + k: v for k, v in self.extras.items()})
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]
-        tmp.replace(path)
+        with atomic_file(path) as fh:
+            np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
         return path
 
     @classmethod
@@ -293,7 +292,7 @@ def load_dataset(path: str | Path) -> GraspDataset:
     """
     path = Path(path)
     if path.is_dir():
-        shards = sorted(p for p in path.glob("*.npz") if not p.name.endswith(".tmp.npz"))
+        shards = sorted(p for p in path.glob("*.npz") if not is_temp_file(p))
         if not shards:
             raise DatasetError(f"no grasp dataset shards (*.npz) in directory {path}")
         return GraspDataset.concatenate(GraspDataset.load(p) for p in shards)

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from grasp_type_bench._atomic import atomic_file
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.learning.errors import (
     ModelFileError,
@@ -76,10 +77,8 @@ def save_models(models: TrainedModels, path: str | Path) -> Path:
         "metadata": dict(models.metadata),
     }
     arrays[META_KEY] = np.array(json.dumps(meta, sort_keys=True))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]
-    tmp.replace(path)
+    with atomic_file(path) as fh:
+        np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
     return path
 
 

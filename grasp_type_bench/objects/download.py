@@ -30,6 +30,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from grasp_type_bench._atomic import write_text_atomic
 from grasp_type_bench.objects.cache import file_sha256
 from grasp_type_bench.objects.catalog import OBJECT_SETS, catalog, suggest
 from grasp_type_bench.objects.errors import DownloadError, UnknownObjectError
@@ -179,9 +180,7 @@ def _manifest(dest: Path) -> dict[str, dict[str, str]]:
 
 def _save_manifest(dest: Path, data: Mapping[str, Mapping[str, str]]) -> None:
     path = dest / ".downloads" / "manifest.json"
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=1, sort_keys=True))
-    os.replace(tmp, path)
+    write_text_atomic(path, json.dumps(data, indent=1, sort_keys=True))
 
 
 def _one(
