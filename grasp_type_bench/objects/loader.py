@@ -26,7 +26,7 @@ from grasp_type_bench.objects.asset import ObjectAsset
 from grasp_type_bench.objects.catalog import DEFAULT_DENSITY, CatalogEntry, get_entry
 from grasp_type_bench.objects.datasets import find_bigbird_mesh, find_ycb_mesh
 from grasp_type_bench.objects.decomposition import CoacdParams, Hull, coacd_version, decompose
-from grasp_type_bench.objects.mesh import file_sha256, load_mesh
+from grasp_type_bench.objects.mesh import check_mass, file_sha256, load_mesh
 
 __all__ = ["load_object", "mass_properties"]
 
@@ -175,6 +175,8 @@ def _build_mesh_asset(
     entry_path: Path,
 ) -> ObjectAsset:
     mesh = load_mesh(path, scale)
+    if entry.mass is not None:  # a stated mass must fit the mesh (a fragment would not)
+        check_mass(mesh, entry.mass, str(path))
     start = time.perf_counter()
     hulls = decompose(mesh, params)
     provenance = {

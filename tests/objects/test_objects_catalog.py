@@ -106,9 +106,17 @@ def test_unknown_object_message_has_did_you_mean() -> None:
     assert "grasp-type-bench objects" in text and "bigbird/<name>" in text
 
 
-def test_ycb_catalog_sizes_match_the_meshes(ycb_root) -> None:
+def test_every_ycb_mesh_loads_passes_the_checks_and_matches_the_catalog(ycb_root) -> None:
+    # one pass over all 43 scans: the loader's validation (closed surface, origin at the object)
+    # and the stated-mass check refuse none of them, and the catalog's sizes are theirs
     from grasp_type_bench.objects import find_ycb_mesh, load_mesh
+    from grasp_type_bench.objects.mesh import check_mass
 
-    for object_id in ("006_mustard_bottle", "073-a_lego_duplo", "072-a_toy_airplane"):
+    ids = [i for i, e in catalog().items() if e.source == "ycb"]
+    assert len(ids) == 43
+    for object_id in ids:
+        entry = get_entry(object_id)
         mesh = load_mesh(find_ycb_mesh(object_id, ycb_root))
-        assert mesh.extents == pytest.approx(get_entry(object_id).size, abs=1.5e-3), object_id
+        assert entry.mass is not None
+        check_mass(mesh, entry.mass, object_id)
+        assert mesh.extents == pytest.approx(entry.size, abs=1.5e-3), object_id
