@@ -111,6 +111,88 @@ def test_edited_array_fails_the_checksum_and_is_rebuilt(root: Path, tmp_path: Pa
     assert rebuilt.provenance["cache"] == "miss" and rebuilt.mass < 1.0
 
 
+def _rewrite_manifest(entry: Path, **changes: object) -> None:
+    with np.load(entry) as data:
+        arrays = {k: data[k] for k in data.files}
+    manifest = json.loads(str(arrays["manifest"]))
+    for key, value in changes.items():
+        if value is None:
+            manifest.pop(key, None)
+        else:
+            manifest[key] = value
+    arrays["manifest"] = np.array(json.dumps(manifest))
+    np.savez(entry, **arrays)
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        "provenance",  # an edited mesh hash in the provenance (it feeds the records' asset hashes)
+        "mass_source",
+        "payload",
+        "entry_sha256",  # the checksum itself removed
+    ],
+)
+def test_an_edited_manifest_fails_the_checksum_and_is_rebuilt(
+    root: Path, tmp_path: Path, cheap, edit: str
+) -> None:
+    cache = tmp_path / "cache"
+    good = load_object("bigbird/mug", bigbird_root=root, cache_dir=cache, coacd_params=cheap)
+    (entry,) = _entries(cache)
+    with np.load(entry) as data:
+        manifest = json.loads(str(data["manifest"]))
+    changes: dict[str, object] = {
+        "provenance": {**manifest["provenance"], "mesh_sha256": "0" * 64},
+        "mass_source": {"mass_source": "edited"},
+        "payload": {"payload": {**manifest["payload"], "scale": 2.0}},
+        "entry_sha256": {"entry_sha256": None},
+    }[edit]
+    if edit == "provenance":
+        changes = {"provenance": changes}
+    _rewrite_manifest(entry, **changes)
+    with pytest.warns(UserWarning, match="fails its checksum; rebuilding it"):
+        rebuilt = load_object("bigbird/mug", bigbird_root=root, cache_dir=cache, coacd_params=cheap)
+    assert rebuilt.provenance["cache"] == "miss"
+    assert rebuilt.provenance["mesh_sha256"] == good.provenance["mesh_sha256"] != "0" * 64
+    assert rebuilt.mass_source == good.mass_source
+    hit = load_object("bigbird/mug", bigbird_root=root, cache_dir=cache, coacd_params=cheap)
+    assert hit.provenance["cache"] == "hit"
+
+
+@pytest.mark.parametrize("kind", ["directory", "fifo", "dangling-link", "lock-directory"])
+def test_a_non_file_at_the_entry_is_rebuilt(root: Path, tmp_path: Path, cheap, kind: str) -> None:
+    import os
+
+    cache = tmp_path / "cache"
+    load_object("bigbird/mug", bigbird_root=root, cache_dir=cache, coacd_params=cheap)
+    (entry,) = _entries(cache)
+    target = entry.with_name(entry.name + ".lock") if kind == "lock-directory" else entry
+    target.unlink()
+    if kind in ("directory", "lock-directory"):
+        target.mkdir()
+        (target / "inside.txt").write_text("x")
+    elif kind == "fifo":
+        os.mkfifo(target)
+    else:
+        target.symlink_to(tmp_path / "nowhere.npz")
+    if kind == "lock-directory":  # the entry itself is fine: a hit, then a rebuild still works
+        entry.unlink()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rebuilt = load_object("bigbird/mug", bigbird_root=root, cache_dir=cache, coacd_params=cheap)
+    assert rebuilt.provenance["cache"] == "miss"
+    if kind != "lock-directory":
+        assert any("is not a regular file; rebuilding it" in str(w.message) for w in caught)
+    assert entry.is_file() and not entry.is_symlink()
+    assert entry.with_name(entry.name + ".lock").is_file()
+    assert (
+        load_object(
+            "bigbird/mug", bigbird_root=root, cache_dir=cache, coacd_params=cheap
+        ).provenance["cache"]
+        == "hit"
+    )
+
+
 _WORKER = """
 import json, os, sys, time
 from grasp_type_bench.objects import CoacdParams, load_object
