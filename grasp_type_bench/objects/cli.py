@@ -47,7 +47,13 @@ def register(subparsers: Any) -> None:
         "--checksums", default=None, help="sha256sum-format file of expected archive hashes"
     )
     download.add_argument(
-        "--timeout", type=float, default=60.0, help="socket timeout per request [s]"
+        "--timeout", type=float, default=60.0, help="socket timeout of each connect and read [s]"
+    )
+    download.add_argument(
+        "--deadline",
+        type=float,
+        default=1800.0,
+        help="total time one archive may take, retries included [s]",
     )
     download.set_defaults(func=_download)
 
@@ -120,27 +126,30 @@ def _objects(args: argparse.Namespace) -> int:
 def _read_checksums(path: str) -> dict[str, str]:
     from grasp_type_bench.objects.errors import DownloadError
 
-    sums = {}
     try:
         with open(path, encoding="utf-8") as fh:
             text = fh.read()
     except OSError as exc:
         raise DownloadError(f"cannot read the checksum file {path!r}: {exc}") from exc
-    for line in text.splitlines():
-        parts = line.split()
-        if len(parts) == 2:
-            sums[parts[1].lstrip("*").removeprefix("./")] = parts[0].lower()
+    from grasp_type_bench.objects.download import parse_checksums
+
+    sums = parse_checksums(text)
+    if not sums and text.strip():
+        raise DownloadError(
+            f"checksum file {path!r} holds no '<sha256>  <path>' lines (sha256sum format)"
+        )
     return sums
 
 
 def _download(args: argparse.Namespace) -> int:
-    from grasp_type_bench.objects.download import download_ycb
+    from grasp_type_bench.objects.download import DownloadLimits, download_ycb
     from grasp_type_bench.paths import ENV_YCB
 
     dest = args.dest or os.environ.get(ENV_YCB) or "ycb"
     sums = _read_checksums(args.checksums) if args.checksums else None
+    limits = DownloadLimits(timeout=args.timeout, deadline=args.deadline)
     results = download_ycb(
-        args.objects, dest, base_url=args.base_url, checksums=sums, timeout=args.timeout
+        args.objects, dest, base_url=args.base_url, checksums=sums, limits=limits
     )
     for r in results:
         check = "verified" if r.verified else "recorded (no published checksum)"

@@ -3,103 +3,36 @@
 from __future__ import annotations
 
 import hashlib
-import http.server
-import io
 import os
 import subprocess
 import sys
-import tarfile
-import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-import trimesh
+from download_server import mesh_archive, serve, tgz
 
 from grasp_type_bench.objects import DownloadError, find_ycb_mesh, load_mesh
-from grasp_type_bench.objects.builtin import build_parts
 from grasp_type_bench.objects.download import download_ycb
-
-
-def _archive(object_id: str, sub: str, mesh_name: str) -> bytes:
-    """A .tgz in the official layout: <id>/<sub>/<mesh_name> (+ a material file)."""
-    mesh = trimesh.util.concatenate(build_parts("mustard_bottle"))
-    files = {
-        f"{object_id}/{sub}/{mesh_name}": mesh.export(file_type="obj").encode(),
-        f"{object_id}/{sub}/textured.mtl": b"newmtl material_0\n",
-    }
-    buf = io.BytesIO()
-    with tarfile.open(fileobj=buf, mode="w:gz") as tar:
-        for name, data in files.items():
-            info = tarfile.TarInfo(name)
-            info.size = len(data)
-            tar.addfile(info, io.BytesIO(data))
-    return buf.getvalue()
-
-
-class _Handler(http.server.SimpleHTTPRequestHandler):
-    """Static files with HTTP range requests (http.server has none) and a request log."""
-
-    log: list[tuple[str, str | None]]
-
-    def log_message(self, *args: object) -> None:  # keep the test output clean
-        pass
-
-    def do_GET(self) -> None:
-        self.log.append((self.path, self.headers.get("Range")))
-        path = Path(self.translate_path(self.path))
-        if not path.is_file():
-            self.send_error(404)
-            return
-        data = path.read_bytes()
-        rng = self.headers.get("Range")
-        start = int(rng.removeprefix("bytes=").split("-")[0]) if rng else 0
-        if start >= len(data) and rng:
-            self.send_error(416)
-            return
-        self.send_response(206 if rng else 200)
-        self.send_header("Content-Length", str(len(data) - start))
-        self.end_headers()
-        self.wfile.write(data[start:])
 
 
 @pytest.fixture()
 def server(tmp_path: Path) -> Iterator[tuple[str, Path, list]]:
     """(base URL, served folder, request log): google_16k for 006, only berkeley for 001."""
-    www = tmp_path / "www"
-    (www / "google").mkdir(parents=True)
-    (www / "berkeley" / "001_chips_can").mkdir(parents=True)
-    (www / "google" / "006_mustard_bottle_google_16k.tgz").write_bytes(
-        _archive("006_mustard_bottle", "google_16k", "textured.obj")
-    )
-    (www / "google" / "025_mug_google_16k.tgz").write_bytes(
-        _archive("025_mug", "google_16k", "textured.obj")
-    )
-    (www / "berkeley" / "001_chips_can" / "001_chips_can_berkeley_meshes.tgz").write_bytes(
-        _archive("001_chips_can", "poisson", "textured.obj")
-    )
-    (www / "google" / "003_cracker_box_google_16k.tgz").write_bytes(b"not a tarball")
-    evil = io.BytesIO()
-    with tarfile.open(fileobj=evil, mode="w:gz") as tar:
-        info = tarfile.TarInfo("../evil.txt")
-        info.size = 1
-        tar.addfile(info, io.BytesIO(b"x"))
-    (www / "google" / "004_sugar_box_google_16k.tgz").write_bytes(evil.getvalue())
-    sums = [
-        f"{hashlib.sha256(p.read_bytes()).hexdigest()}  {p.relative_to(www).as_posix()}"
-        for p in sorted(www.rglob("*.tgz"))
-    ]
-    (www / "SHA256SUMS").write_text("\n".join(sums) + "\n")
-    log: list = []
-    handler = type("H", (_Handler,), {"log": log})
-    httpd = http.server.ThreadingHTTPServer(
-        ("127.0.0.1", 0), lambda *a: handler(*a, directory=str(www))
-    )
-    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
-    thread.start()
-    yield f"http://127.0.0.1:{httpd.server_address[1]}", www, log
-    httpd.shutdown()
-    httpd.server_close()
+    with serve(tmp_path / "www") as srv:
+        srv.put(
+            "google/006_mustard_bottle_google_16k.tgz",
+            mesh_archive("006_mustard_bottle", "google_16k"),
+        )
+        srv.put("google/025_mug_google_16k.tgz", mesh_archive("025_mug", "google_16k"))
+        srv.put(
+            "berkeley/001_chips_can/001_chips_can_berkeley_meshes.tgz",
+            mesh_archive("001_chips_can", "poisson"),
+        )
+        srv.put("google/003_cracker_box_google_16k.tgz", b"not a tarball")
+        srv.put("google/004_sugar_box_google_16k.tgz", tgz({"../evil.txt": b"x"}))
+        srv.write_sums()
+        yield srv.base, srv.www, srv.log
 
 
 def test_download_verifies_unpacks_and_is_idempotent(server, tmp_path: Path) -> None:
