@@ -15,7 +15,7 @@ and physics. The benchmark marks its rows as a ceiling and keeps them out of the
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -23,13 +23,44 @@ import numpy as np
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.planners.base import GraspPlan, resolve_grasp_type
-from grasp_type_bench.planners.candidates import CandidateConfig, sample_candidates
+from grasp_type_bench.planners.candidates import (
+    CandidateConfig,
+    GraspCandidate,
+    sample_candidates,
+)
 from grasp_type_bench.planners.errors import PlannerInputError
 from grasp_type_bench.planners.registry import register_planner
 from grasp_type_bench.sim import constants as C
+from grasp_type_bench.sim.feasibility import Feasibility
 
 __all__ = ["OraclePlanner"]
 
+#: The second sampling stage's ranges: preshapes over nearly the whole joint ranges [rad]
+#: (measured on the lego, the airplane and the pitcher: 3/5, 2/5, 3/5 poses won in precision and
+#: 3/5, 5/5, 5/5 in power, against 1/5, 1/5, 4/5 and 1/5, 3/5, 5/5 with the first stage's,
+#: ``benchmarks/bench_grasp_ceiling.py``).
+WIDE_SAMPLER: dict[str, Any] = {
+    "precision_preshape": [
+        [-0.2, 0.2],
+        [0.0, 1.5],
+        [-0.2, 0.2],
+        [0.0, 1.5],
+        [-0.2, 0.2],
+        [0.0, 1.5],
+        [0.6, 1.396],
+        [0.0, 1.16],
+    ],
+    "power_preshape": [
+        [-0.2, 0.2],
+        [0.0, 1.0],
+        [-0.2, 0.2],
+        [0.0, 1.0],
+        [-0.2, 0.2],
+        [0.0, 1.0],
+        [0.6, 1.396],
+        [0.0, 1.16],
+    ],
+}
 #: Object mesh vertices the sampler works on (a seeded subsample of large scans).
 _MAX_POINTS = 4000
 
@@ -46,11 +77,15 @@ class OraclePlanner:
 
     Args:
         k: Largest number of feasible candidates simulated per plan.
-        candidates: Candidates sampled per plan (feasible or not).
+        candidates: Candidates sampled per stage (feasible or not).
         object_clearance: Smallest hand-object distance at the grasp pose [m].
         table_clearance: Smallest palm-table distance at the grasp pose [m]
             (:class:`~grasp_type_bench.sim.feasibility.FeasibilityChecker`).
-        sampler: Fields of :class:`~grasp_type_bench.planners.candidates.CandidateConfig`.
+        sampler: Fields of :class:`~grasp_type_bench.planners.candidates.CandidateConfig` of the
+            first sampling stage.
+        wide: Fields of the second stage's config (used when the first finds no success): by
+            default preshapes over nearly the whole joint ranges (fingers flexed up to 1.5 rad,
+            the thumb less opposed), which low and large objects need (:data:`WIDE_SAMPLER`).
         seed: Seed of the sampling (same as :meth:`reset`).
 
     Raises:
@@ -66,11 +101,12 @@ class OraclePlanner:
     def __init__(
         self,
         *,
-        k: int = 8,
-        candidates: int = 64,
+        k: int = 12,
+        candidates: int = 128,
         object_clearance: float = 0.0,
         table_clearance: float = 0.005,
         sampler: Mapping[str, Any] | None = None,
+        wide: Mapping[str, Any] | None = None,
         seed: int | None = None,
     ) -> None:
         self.k = _positive_int("k", k)
@@ -79,6 +115,7 @@ class OraclePlanner:
         self.table_clearance = float(table_clearance)
         try:
             self.sampler = CandidateConfig(**dict(sampler or {}))
+            self.wide = CandidateConfig(**{**WIDE_SAMPLER, **dict(wide or {})})
         except TypeError as exc:
             raise ConfigError(f"oracle planner: invalid sampler options: {exc}") from None
         self._rng = np.random.default_rng(seed)
@@ -94,6 +131,33 @@ class OraclePlanner:
             verts = verts[np.sort(pick)]
         pose = np.asarray(privileged.object_pose)
         return np.asarray(verts @ pose[:3, :3].T + pose[:3, 3])
+
+    def feasible_candidates(
+        self, privileged: Any, grasp_type: GraspType, verdicts: dict[str, int] | None = None
+    ) -> Iterator[tuple[GraspCandidate, Feasibility | None]]:
+        """The oracle's search, in order: every sampled candidate with its feasibility verdict
+        (None when infeasible), stage by stage, until ``k`` feasible ones were given (the first
+        stage gives at most half of them). ``verdicts`` counts the verdicts."""
+        counts = {} if verdicts is None else verdicts
+        points = self._points(privileged)
+        robot = (0.0, 0.0) if privileged.arm else None
+        given = 0
+        for stage, config in enumerate((self.sampler, self.wide)):
+            budget = (self.k + 1) // 2 if stage == 0 else self.k
+            cands = sample_candidates(
+                points, C.TABLE_TOP_Z, grasp_type, self._rng, self.n_candidates, config, robot
+            )
+            for cand in cands:
+                if given >= budget:
+                    break
+                check = privileged.check(
+                    cand.palm_pose, cand.preshape, self.object_clearance, self.table_clearance
+                )
+                counts[check.reason] = counts.get(check.reason, 0) + 1
+                cand.params["stage"] = stage
+                if check.ok:
+                    given += 1
+                yield cand, check if check.ok else None
 
     def plan(
         self,
@@ -122,41 +186,25 @@ class OraclePlanner:
             )
         wanted = resolve_grasp_type(self.name, self.supported_types, grasp_type)
         gtype = GraspType.POWER if wanted is None else wanted
-        cands = sample_candidates(
-            self._points(privileged),
-            C.TABLE_TOP_Z,
-            gtype,
-            self._rng,
-            self.n_candidates,
-            self.sampler,
-            robot_xy=(0.0, 0.0) if privileged.arm else None,
-        )
         verdicts: dict[str, int] = {}
-        tried: list[tuple[tuple[float, float], Any]] = []
-        found = None
-        for cand in cands:
-            check = privileged.check(
-                cand.palm_pose,
-                cand.preshape,
-                self.object_clearance,
-                self.table_clearance,
-            )
-            verdicts[check.reason] = verdicts.get(check.reason, 0) + 1
-            if not check.ok:
+        tried: list[tuple[tuple[float, float], GraspCandidate]] = []
+        found: GraspCandidate | None = None
+        first: GraspCandidate | None = None
+        for cand, check in self.feasible_candidates(privileged, gtype, verdicts):
+            first = first or cand
+            if check is None:
                 continue
             info = privileged.simulate(cand.to_action())
             tried.append(((float(info["success"]), float(info["object_rise"])), cand))
             if info["success"]:
                 found = cand
                 break
-            if len(tried) >= self.k:
-                break
         if found is not None:
             chosen = found
         elif tried:
             chosen = max(tried, key=lambda t: t[0])[1]
-        elif cands:
-            chosen = cands[0]
+        elif first is not None:
+            chosen = first
         else:
             raise PlannerInputError(
                 f"planner 'oracle': no candidate faces the object {privileged.object_id!r}"

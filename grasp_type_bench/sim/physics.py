@@ -57,11 +57,12 @@ class PhysicsProtocol:
         object_solimp: Contact impedance for object contacts.
         object_priority: Geom priority of object geoms (so their contact parameters win).
         hand_friction: Sliding friction of the hand's geoms (paper simulation: mu = 1.0).
-        tip_contact: Contact parameters of the fingertip spheres, as a dict with any of
-            ``condim``, ``friction`` (sliding, torsional, rolling), ``solref``, ``solimp``;
-            given, the tips win over the object's parameters (geom priority above
-            ``object_priority``), so tip-object contacts use them (the real hand's soft
-            silicone tips). None: the tips are like every other hand geom.
+        tip_contact: Contact parameters of the fingertip spheres that differ from the object's,
+            as a dict with any of ``condim``, ``friction`` (sliding, torsional, rolling),
+            ``solref``, ``solimp``; given, the tips' contacts (with objects and the table) use
+            the object's parameters with these replaced (geom priority above
+            ``object_priority``): the real hand's silicone tips grip better than its links.
+            None: the tips are like every other hand geom.
         table_solref: Contact time constant and damping ratio of the table top [s, -], set with
             the object's priority so that it governs the hand-table contacts too; None keeps
             MuJoCo's default (0.02 s), under which the light finger links sink centimetres into
@@ -157,7 +158,15 @@ class PhysicsProtocol:
         if self.tip_contact is None:
             return
         geom.priority = self.object_priority + 1
-        for key, value in self.tip_contact.items():
+        # the object's contact parameters, but for the ones the tips override
+        settings: dict[str, Any] = {
+            "condim": self.object_condim,
+            "friction": list(self.object_friction),
+            "solref": list(self.object_solref),
+            "solimp": list(self.object_solimp),
+            **self.tip_contact,
+        }
+        for key, value in settings.items():
             setattr(geom, key, value)
 
     def to_dict(self) -> dict[str, Any]:

@@ -38,6 +38,7 @@ CHANGES: dict[str, Any] = {
     "spawn_region": SpawnRegion(size_xy=(0.4, 0.3)),
     "trial": {"hold_time": 0.4},
     "camera": {"focal_px": 400.0},
+    "placement": "resting",
 }
 
 
@@ -68,7 +69,7 @@ def test_hash_is_stable_across_processes_and_pinned() -> None:
     assert get_protocol("smoke").hash() == SMOKE_HASH
 
 
-SMOKE_HASH = "c60c344803b83459ce42c5cf5c4003ef0d7368ee8e2ffc63fbc1d9e7a0d8c58a"
+SMOKE_HASH = "71e149020225f451d4145b134c37c6f91da4cfd2032c752774f647fc48f8a363"
 
 
 def test_trial_and_camera_are_stored_complete_so_equal_settings_hash_equal() -> None:
@@ -125,9 +126,21 @@ def test_unknown_protocol_message() -> None:
     with pytest.raises(UnknownProtocolError) as info:
         get_protocol("papr")
     assert str(info.value) == (
-        "unknown benchmark protocol 'papr'; available: paper, paper-builtin, smoke; "
-        "did you mean 'paper'?"
+        "unknown benchmark protocol 'papr'; available: paper, paper-builtin, paper-floating, "
+        "paper-resting, smoke; did you mean 'paper'?"
     )
+
+
+def test_the_paper_variants_differ_where_they_should_and_hash_apart() -> None:
+    paper = get_protocol("paper")
+    floating, resting = get_protocol("paper-floating"), get_protocol("paper-resting")
+    assert paper.placement == "upright" and paper.env_id == "GraspType-v0"
+    assert floating.env_id == "GraspTypeFloating-v0" and floating.placement == "upright"
+    assert resting.placement == "resting" and resting.env_id == "GraspType-v0"
+    hashes = {p.hash() for p in (paper, floating, resting, get_protocol("paper-builtin"))}
+    assert len(hashes) == 4
+    with pytest.raises(ConfigError, match="placement must be one of"):
+        dataclasses.replace(paper, placement="lying")
 
 
 def test_duplicate_registration_raises() -> None:

@@ -90,14 +90,16 @@ def test_grasp_inside_table_fails_cleanly(ycb_env: gym.Env) -> None:
 
 
 def test_sim_blowup_is_a_failed_trial_and_env_recovers() -> None:
-    # v0's 2 ms step with one solver iteration and impratio 100: settles, then diverges once the
-    # fingers squeeze (at v1's 4 ms step it diverges while settling)
+    # v0's 2 ms step with one solver iteration and impratio 100 (and MuJoCo's default table
+    # contact): settles, then diverges once the fingers squeeze (at v1's 4 ms step, or with the
+    # stiff table of v2, it diverges while settling)
     unstable = {
         "name": "unstable-test",
         "timestep": 0.002,
         "object_solref": [0.004, 1.0],
         "solver_iterations": 1,
         "impratio": 100.0,
+        "table_solref": None,
     }
     env = gym.make("GraspType-v0", object_ids=["builtin/chips_can"], physics=unstable)
     try:

@@ -11,6 +11,10 @@ from scipy.spatial.transform import Rotation
 from grasp_type_bench.sim.camera_config import CameraConfig
 from grasp_type_bench.sim.constants import TABLE_CENTER_XY, TABLE_SIZE, TABLE_TOP_Z
 
+#: The tests' camera: across the table from the robot, looking back along -x (the scene's
+#: default camera stands beside the robot; these tests state their geometry for this one).
+FAR_SIDE_CAMERA = CameraConfig(position=(1.3, 0.0, 1.55))
+
 NOTHING, FLOOR, TABLE = 0, 1, 2  # box k is labelled 3 + k
 
 
@@ -67,7 +71,7 @@ def render(
 
     Hits outside the camera's range (Kinect v2: 0.5-4.5 m) read 0 and are labelled NOTHING.
     """
-    cam = camera or CameraConfig()
+    cam = camera or FAR_SIDE_CAMERA
     k, pose = cam.intrinsics, cam.pose()
     v, u = np.mgrid[0 : cam.height, 0 : cam.width].astype(np.float64)
     rays_cam = np.stack([(u - k[0, 2]) / k[0, 0], (v - k[1, 2]) / k[1, 1], np.ones_like(u)], -1)

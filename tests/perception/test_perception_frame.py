@@ -17,7 +17,9 @@ from grasp_type_bench.perception import (
 from grasp_type_bench.sim.camera_config import CameraConfig
 from grasp_type_bench.sim.constants import TABLE_CENTER_XY
 
-CAMERA = np.asarray(CameraConfig().position)
+#: A camera across the table from the robot, looking back along -x (the conventions below are
+#: stated for it; they hold for any camera).
+CAMERA = np.asarray(CameraConfig(position=(1.3, 0.0, 1.55)).position)
 CENTRE = (TABLE_CENTER_XY[0], TABLE_CENTER_XY[1] + 0.05, 0.7)
 
 

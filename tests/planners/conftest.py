@@ -1,7 +1,8 @@
 """Fixtures of the planner tests: depth observations of a box on the table, by exact ray casting.
 
-The camera is the scene's default depth camera (``CameraConfig()``: across the table from the
-robot, looking back toward -x and down), so the synthetic observation has the env's conventions:
+The camera stands across the table from the robot, looking back toward -x and down
+(``FAR_SIDE_CAMERA``; the scene's default stands beside the robot, the face rules tested here
+hold for any camera), so the synthetic observation has the env's conventions:
 planar depth along the optical axis [m], 0 = no return, OpenCV optical camera-to-world pose.
 """
 
@@ -16,6 +17,8 @@ from scipy.spatial.transform import Rotation
 
 from grasp_type_bench.sim.camera_config import CameraConfig
 from grasp_type_bench.sim.constants import TABLE_CENTER_XY, TABLE_SIZE, TABLE_TOP_Z
+
+FAR_SIDE_CAMERA = CameraConfig(position=(1.3, 0.0, 1.55))
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
@@ -62,7 +65,7 @@ def render_box(
     Returns:
         ``{"depth": (H, W) float32 [m], "intrinsics": (3, 3), "camera_pose": (4, 4)}``.
     """
-    cam = camera or CameraConfig()
+    cam = camera or FAR_SIDE_CAMERA
     k, pose = cam.intrinsics, cam.pose()
     u, v = np.meshgrid(np.arange(cam.width), np.arange(cam.height))
     rays_cam = np.stack(
