@@ -14,6 +14,12 @@ from gymnasium import spaces
 from grasp_type_bench.envs.actions import action_space, parse_action
 from grasp_type_bench.envs.config import camera_config, decomposition_params, trial_config
 from grasp_type_bench.envs.config import spawn_region as _spawn
+from grasp_type_bench.envs.rendering import (
+    FrameRenderer,
+    TrialRecorder,
+    ViewCamera,
+    view_camera,
+)
 from grasp_type_bench.envs.scene_cache import CompiledScene, SceneCache
 from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
 from grasp_type_bench.sim import constants as C
@@ -34,6 +40,8 @@ SETTLED_SPEED = 0.05
 PLACEMENT_ATTEMPTS = 5
 #: Valid ``final_observation`` values (see :class:`GraspTypeEnv`).
 FINAL_OBSERVATIONS: tuple[str, ...] = ("render", "initial")
+#: Default rate of the recorded trial frames [frames per simulated second].
+RENDER_FPS = 25.0
 
 
 def _copy_obs(obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -86,6 +94,27 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
     re-drawn from the same generator (up to 5 times, ``info["spawn"]["placement_attempts"]``); an
     explicit pose is never replaced: it raises instead.
 
+    **Rendering** (``render_mode``), from the free view camera ``render_camera`` (default
+    :class:`~grasp_type_bench.envs.rendering.ViewCamera`: 640 x 480, across the table from the
+    robot's right, arm, hand and object in view) or, with ``render_camera="depth_camera"``, from
+    the depth camera's viewpoint:
+
+    - ``"rgb_array"``: ``render()`` returns one (H, W, 3) uint8 frame of the current state (what
+      Gymnasium's ``RecordVideo`` expects: it then records the reset and the end of each trial).
+      ``step`` also records the whole trial (pre-grasp, approach, close, lift, hold, and the
+      final state) at ``render_fps`` frames per simulated second into
+      ``env.unwrapped.trial_frames``, with the phase of each frame in ``trial_frame_phases``.
+    - ``"rgb_array_list"``: ``render()`` returns the frames since the last ``render()`` or
+      ``reset``: the settled scene after ``reset``, then every recorded frame of the trial, e.g.
+      for ``gymnasium.utils.save_video.save_video(env.render(), "videos",
+      fps=env.metadata["render_fps"])``.
+    - ``"depth_array"``: the depth image of the current state (H, W) float32 [m].
+
+    ``env.metadata["render_fps"]`` is this env's ``render_fps``: a video played at that rate runs
+    in real (simulated) time. Frames are taken only at control updates, so at most 50 per second
+    at the default 20 ms control period. Recording only reads the simulation: outcomes are the
+    same with and without it (tested).
+
     Args:
         object_set: Named object set (``grasp-type-bench objects`` lists them).
         object_ids: Explicit object ids (overrides ``object_set``).
@@ -95,7 +124,14 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             :data:`~grasp_type_bench.sim.physics.PHYSICS_PROTOCOLS`) or a dict of
             :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` fields.
         trial: Dict of :class:`~grasp_type_bench.sim.executor.TrialConfig` fields.
-        render_mode: None, ``"rgb_array"`` or ``"depth_array"`` (both from the depth camera's view).
+        render_mode: None, ``"rgb_array"``, ``"rgb_array_list"`` or ``"depth_array"`` (see
+            **Rendering**).
+        render_fps: Rate of the recorded trial frames [frames per simulated second], > 0
+            (default 25).
+        render_camera: The RGB view: None (the default
+            :class:`~grasp_type_bench.envs.rendering.ViewCamera`), a dict of ViewCamera fields
+            (lookat [m], distance [m], azimuth [deg], elevation [deg], width, height [px]) or
+            ``"depth_camera"`` (the depth camera's viewpoint and resolution).
         arm: True: hand on the LBR4 arm. False: floating hand (GraspTypeFloating-v0).
         ycb_root: YCB data root (default ``$GRASP_TYPE_BENCH_YCB``).
         bigbird_root: BigBird data root (default ``$GRASP_TYPE_BENCH_BIGBIRD``).
@@ -111,14 +147,17 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             objects (a dict's fields replace those of ``coacd``), e.g. fewer hulls for a mesh
             that decomposes slowly. Built-in objects are not decomposed and ignore both.
 
-    Version history: v0 (2026-12): first release. Before the first tagged release its default
+    Version history: v0 (2026-12): first release. ``render_mode="rgb_array"`` renders from the
+    free view camera and records trials since 2026-12-17 (before: the depth camera's viewpoint,
+    end states only; ``render_camera="depth_camera"`` keeps that view). Observations and
+    outcomes did not change. Before the first tagged release its default
     physics protocol moved from ``"v0"`` (2 ms step) to ``"v1"`` (4 ms step; 2026-12-13); every
     result records the protocol's hash, and ``physics="v0"`` reproduces the earlier trials.
     """
 
     metadata = {  # noqa: RUF012 (Gymnasium's own convention)
-        "render_modes": ["rgb_array", "depth_array"],
-        "render_fps": 10,
+        "render_modes": ["rgb_array", "rgb_array_list", "depth_array"],
+        "render_fps": RENDER_FPS,
     }
 
     def __init__(
@@ -136,6 +175,8 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         final_observation: str = "render",
         coacd: Any = None,
         coacd_per_object: Mapping[str, Any] | None = None,
+        render_fps: float = RENDER_FPS,
+        render_camera: ViewCamera | Mapping[str, Any] | str | None = None,
     ) -> None:
         from grasp_type_bench.objects import load_object
         from grasp_type_bench.objects import object_set as resolve_set
@@ -150,6 +191,13 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
                 f"final_observation {final_observation!r} unsupported; valid: "
                 f"{list(FINAL_OBSERVATIONS)}"
             )
+        if isinstance(render_fps, bool) or not (
+            isinstance(render_fps, (int, float)) and 0 < render_fps < float("inf")
+        ):
+            raise ConfigError(f"render_fps must be > 0 [frames/s], got {render_fps!r}")
+        self.render_fps = float(render_fps)
+        self.metadata = {**type(self).metadata, "render_fps": self.render_fps}
+        self.render_camera = view_camera(render_camera)
         self.final_observation = final_observation
         self._initial_obs: dict[str, np.ndarray] | None = None
         self._kwargs = {
@@ -166,6 +214,8 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             "final_observation": final_observation,
             "coacd": coacd,
             "coacd_per_object": dict(coacd_per_object) if coacd_per_object is not None else None,
+            "render_fps": render_fps,
+            "render_camera": render_camera,
         }
         self.render_mode = render_mode
         self.object_ids: tuple[str, ...] = (
@@ -203,7 +253,12 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._scene: CompiledScene | None = None
         self._episode: dict[str, Any] = {}
         self._needs_reset = True
-        self._rgb: tuple[mujoco.MjModel, mujoco.Renderer] | None = None
+        self._rgb: FrameRenderer | None = None
+        #: The frames of the last trial (``render_mode`` ``"rgb_array"`` or ``"rgb_array_list"``).
+        self.trial_frames: list[np.ndarray] = []
+        #: The trial phase of each of :attr:`trial_frames`.
+        self.trial_frame_phases: list[str] = []
+        self._pending_frames: list[np.ndarray] = []  # rgb_array_list: not yet returned
 
     # ------------------------------------------------------------------ reset
     def _world_pose(self, asset: Any, options: dict[str, Any]) -> tuple[np.ndarray, dict[str, Any]]:
@@ -324,6 +379,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._episode = {"object_id": object_id, "object_pose": true_pose.tolist(), "spawn": how}
         obs = self._observe(scene)
         self._initial_obs = obs if self.final_observation == "initial" else None
+        self.trial_frames, self.trial_frame_phases = [], []
+        if self.render_mode == "rgb_array_list":
+            self._pending_frames = [self._rgb_renderer(scene).render(scene.data)]
         return _copy_obs(obs) if self._initial_obs is not None else obs, copy.deepcopy(
             self._episode
         )
@@ -337,11 +395,23 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             raise GraspTypeBenchError("step() called before reset(): each episode is one trial")
         parsed = parse_action(action)
         scene = self._scene
-        outcome = scene.executor.execute(
-            scene.data, parsed.grasp_type, parsed.palm_pose, parsed.preshape
-        )
+        recorder = None
+        if self.render_mode in ("rgb_array", "rgb_array_list"):
+            recorder = TrialRecorder(self._rgb_renderer(scene), self.render_fps)
+            scene.executor.observer = recorder
+        try:
+            outcome = scene.executor.execute(
+                scene.data, parsed.grasp_type, parsed.palm_pose, parsed.preshape
+            )
+        finally:
+            scene.executor.observer = None
         self._needs_reset = True
         mujoco.mj_forward(scene.model, scene.data)
+        if recorder is not None:
+            recorder.finish(scene.data)
+            self.trial_frames, self.trial_frame_phases = recorder.frames, recorder.phases
+            if self.render_mode == "rgb_array_list":
+                self._pending_frames.extend(recorder.frames)
         info = {
             **copy.deepcopy(self._episode),
             **outcome.to_info(),
@@ -355,26 +425,28 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         return obs, reward, True, False, info
 
     # ------------------------------------------------------------------ misc
-    def render(self) -> np.ndarray | None:
-        """RGB (``rgb_array``) or depth (``depth_array``) from the depth camera's viewpoint."""
+    def _rgb_renderer(self, scene: CompiledScene) -> FrameRenderer:
+        if self._rgb is None or self._rgb.model is not scene.model:  # one GL context per scene
+            self._close_rgb()
+            cam = self.camera_config
+            self._rgb = FrameRenderer(scene.model, self.render_camera, (cam.height, cam.width))
+        return self._rgb
+
+    def render(self) -> np.ndarray | list[np.ndarray] | None:  # type: ignore[override]
+        """The current RGB frame (``rgb_array``), the frames since the last call
+        (``rgb_array_list``) or the depth image (``depth_array``); see **Rendering**."""
         if self.render_mode is None or self._scene is None:
-            return None
+            return [] if self.render_mode == "rgb_array_list" else None
         if self.render_mode == "depth_array":
             return self._scene.camera.render(self._scene.data).depth
-        scene = self._scene
-        if self._rgb is None or self._rgb[0] is not scene.model:  # one GL context per scene
-            self._close_rgb()
-            renderer = mujoco.Renderer(
-                scene.model, self.camera_config.height, self.camera_config.width
-            )
-            self._rgb = (scene.model, renderer)
-        renderer = self._rgb[1]
-        renderer.update_scene(scene.data, camera=C.CAMERA)
-        return np.asarray(renderer.render())
+        if self.render_mode == "rgb_array_list":
+            frames, self._pending_frames = self._pending_frames, []
+            return frames
+        return self._rgb_renderer(self._scene).render(self._scene.data)
 
     def _close_rgb(self) -> None:
         if self._rgb is not None:
-            self._rgb[1].close()
+            self._rgb.close()
             self._rgb = None
 
     def close(self) -> None:

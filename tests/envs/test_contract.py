@@ -190,9 +190,29 @@ def test_bad_kwargs_are_clear() -> None:
 def test_render_modes() -> None:
     e = gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], render_mode="rgb_array")
     e.reset(seed=0)
-    frame = e.render()
+    frame = e.render()  # the free view camera (ViewCamera defaults)
+    assert frame.shape == (480, 640, 3) and frame.dtype == np.uint8 and frame.std() > 1
+    e.close()
+    e = gym.make(
+        "GraspType-v0",
+        object_ids=FAST_OBJECTS[:1],
+        render_mode="rgb_array",
+        render_camera="depth_camera",
+    )
+    e.reset(seed=0)
+    frame = e.render()  # the depth camera's viewpoint and resolution
     assert frame.shape == (424, 512, 3) and frame.dtype == np.uint8 and frame.std() > 1
     e.close()
+    e = gym.make("GraspType-v0", object_ids=FAST_OBJECTS[:1], render_mode="depth_array")
+    obs, _info = e.reset(seed=0)
+    assert np.array_equal(e.render(), obs["depth"])
+    e.close()
+    with pytest.raises(ConfigError, match="render_fps must be > 0"):
+        GraspTypeEnv(object_ids=FAST_OBJECTS[:1], render_fps=0)
+    with pytest.raises(ConfigError, match="render_camera 'top' unknown"):
+        GraspTypeEnv(object_ids=FAST_OBJECTS[:1], render_camera="top")
+    with pytest.raises(ConfigError, match=r"bad render_camera fields \['fov'\]"):
+        GraspTypeEnv(object_ids=FAST_OBJECTS[:1], render_camera={"fov": 45})
 
 
 def test_final_observation_initial_skips_the_render_and_changes_nothing_else() -> None:
