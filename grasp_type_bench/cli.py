@@ -23,6 +23,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "grasp_type_bench.planners.cli",
     "grasp_type_bench.learning.cli",
     "grasp_type_bench.bench.cli",
+    "grasp_type_bench.bench.show_cli",
 )
 
 

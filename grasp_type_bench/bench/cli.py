@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from typing import Any
 
@@ -50,9 +49,9 @@ def register(subparsers: Any) -> None:
     bench.add_argument("--workers", type=int, default=None, help="worker processes (local backend)")
     bench.add_argument(
         "--planner-kwargs",
-        type=json.loads,
         default=None,
-        help="JSON object of keyword arguments per planner name",
+        help="JSON object of keyword arguments per planner name, e.g. "
+        '\'{"heuristic": {"thumb_j0": 0.6}}\'',
     )
     bench.add_argument(
         "--trial-fn",
@@ -90,16 +89,27 @@ def register(subparsers: Any) -> None:
         help="table label of an object id (repeatable)",
     )
     report.add_argument("--no-plots", action="store_true", help="skip the charts")
+    report.add_argument(
+        "--stills",
+        action="store_true",
+        help="show one success and one failure per planner in report.html, re-run from their "
+        "records (a few seconds per trial)",
+    )
     report.set_defaults(func=_report)
 
 
 def _print_report(
-    results_dir: str, out: str | None, fmt: str, labels: dict[str, str], plots: bool
+    results_dir: str,
+    out: str | None,
+    fmt: str,
+    labels: dict[str, str],
+    plots: bool,
+    stills: bool = False,
 ) -> None:
     from grasp_type_bench.bench.formats import render_table
     from grasp_type_bench.bench.report import write_report
 
-    files = write_report(results_dir, out, label_overrides=labels, plots=plots)
+    files = write_report(results_dir, out, label_overrides=labels, plots=plots, stills=stills)
     sys.stdout.write(render_table(files.report.tables["leaderboard"], fmt))
     print(f"report written to {files.out_dir} ({', '.join(sorted(files.paths))})", file=sys.stderr)
 
@@ -124,12 +134,21 @@ def resolve_protocol_name(name: str) -> tuple[str, str]:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    from grasp_type_bench import preflight
+
+    # Every check before any work: a typo stops the command here, with no results directory.
+    planner_kwargs = preflight.parse_json_object(args.planner_kwargs, "--planner-kwargs")
+    protocol, why = preflight.resolve_protocol(args.protocol)
+    objects = preflight.select_protocol_objects(protocol, args.objects)
+    if args.trial_fn is None:  # the real trial: registered planners on the protocol's objects
+        preflight.check_planners(args.planners, planner_kwargs)
+        preflight.check_objects_available(objects)
+    print(f"protocol {protocol.name!r}: {why}", file=sys.stderr)
+
     from grasp_type_bench.bench.runner import run_benchmark
 
-    protocol, why = resolve_protocol_name(args.protocol)
-    print(f"protocol {protocol!r}: {why}", file=sys.stderr)
     summary = run_benchmark(
-        protocol,
+        protocol.name,
         args.planners,
         args.out,
         backend=args.backend,
@@ -137,7 +156,7 @@ def _bench(args: argparse.Namespace) -> int:
         trial_fn=args.trial_fn,
         progress=not args.no_progress,
         objects=args.objects,
-        planner_kwargs=args.planner_kwargs,
+        planner_kwargs=planner_kwargs,
         address=args.address,
     )
     if summary.recovered_torn_bytes:
@@ -155,6 +174,11 @@ def _bench(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     _print_report(
-        args.results_dir, args.out, args.format, dict(args.object_label), plots=not args.no_plots
+        args.results_dir,
+        args.out,
+        args.format,
+        dict(args.object_label),
+        plots=not args.no_plots,
+        stills=args.stills,
     )
     return 0

@@ -46,13 +46,17 @@ def _table_html(table: Table) -> str:
     )
 
 
-def render_html(report: Report, charts_png: Mapping[str, bytes] | None = None) -> str:
+def render_html(
+    report: Report, charts_png: Mapping[str, bytes] | None = None, extra_html: str = ""
+) -> str:
     """The report as one HTML document.
 
     Args:
         report: The computed report.
         charts_png: PNG bytes of each chart by name (e.g. ``{"success": b"..."}``), embedded
             after the leaderboard as ``data:`` URIs.
+        extra_html: A self-contained HTML fragment placed after the charts (the trial stills
+            of :mod:`grasp_type_bench.bench.stills`).
     """
     p = report.protocol
     title = f"grasp-type-bench report: {p.name} v{p.version}"
@@ -77,6 +81,8 @@ def render_html(report: Report, charts_png: Mapping[str, bytes] | None = None) -
             f"<h2>Chart: {html.escape(name)}</h2>"
             f'<img alt="{html.escape(name)} chart" src="data:image/png;base64,{data}">'
         )
+    if extra_html:
+        parts.append(extra_html)
     parts.extend(_table_html(t) for t in tables[1:])
     parts.append("</body></html>\n")
     return "\n".join(parts)

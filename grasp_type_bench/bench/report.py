@@ -50,12 +50,15 @@ def write_report(
     out_dir: str | os.PathLike[str] | None = None,
     label_overrides: Mapping[str, str] | None = None,
     plots: bool = True,
+    stills: bool = False,
 ) -> ReportFiles:
     """Compute the report of ``results_dir`` and write it into ``out_dir`` (default: the same).
 
     Writes ``report.{md,json,tex,csv}`` (all tables; the CSV separates tables with ``# name``
     lines), ``<table>.csv`` per table, with ``plots`` the charts ``success.{png,svg}`` and
-    ``correct_execution.{png,svg}``, and ``report.html`` (self-contained).
+    ``correct_execution.{png,svg}``, and ``report.html`` (self-contained). With ``stills``,
+    the HTML also shows one successful and one failed trial per planner, re-run from their
+    records (:mod:`grasp_type_bench.bench.stills`; a few seconds per trial).
     """
     report = load_report(results_dir, label_overrides)
     out = Path(out_dir) if out_dir is not None else Path(results_dir)
@@ -76,5 +79,10 @@ def write_report(
         }
     from grasp_type_bench.bench.html_report import render_html
 
-    paths["report.html"] = _write(out / "report.html", render_html(report, charts))
+    extra = ""
+    if stills:
+        from grasp_type_bench.bench.stills import render_stills, stills_html
+
+        extra = stills_html(render_stills(results_dir))
+    paths["report.html"] = _write(out / "report.html", render_html(report, charts, extra))
     return ReportFiles(report=report, out_dir=out, paths=paths)

@@ -25,7 +25,7 @@ from grasp_type_bench.envs.grasp_type_env import GraspTypeEnv
 from grasp_type_bench.errors import GraspTypeBenchError, InvalidActionError, SegmentationError
 from grasp_type_bench.grasp_types import parse_grasp_type
 
-__all__ = ["run_trial"]
+__all__ = ["run_trial", "run_trial_in"]
 
 _ENVS: dict[str, gym.Env] = {}
 _PLANNERS: dict[str, Any] = {}
@@ -125,11 +125,16 @@ def _asset_hashes(env: gym.Env, object_id: str) -> dict[str, str]:
 
 def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one task (see :func:`grasp_type_bench.bench.runner.make_task`); returns a record dict."""
+    return run_trial_in(_get_env(_protocol(task), str(task["object_id"])), task)
+
+
+def run_trial_in(env: gym.Env, task: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`run_trial` in a given env, made with the protocol's env kwargs (``_env_kwargs``)
+    and ``object_ids`` holding the task's object; e.g. one that records the trial's frames."""
     start = time.perf_counter()
     protocol = _protocol(task)
     object_id = str(task["object_id"])
     requested = parse_grasp_type(task["requested_type"])
-    env = _get_env(protocol, object_id)
     obs, _info = _observe(env, str(task["protocol_hash"]), object_id, int(task["pose_seed"]))
     planner = _get_planner(str(task["planner"]), task.get("planner_kwargs") or {})
     _check_planner_env(planner, protocol, str(task["protocol_hash"]))
@@ -172,6 +177,20 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
             planned_type=plan.grasp_type.label,
             score=None if plan.score is None else float(plan.score),
         )
+        if plan.grasp_type != requested:
+            # A plan of another type does not answer the task (e.g. a plugin's
+            # `grasp_type or GraspType.POWER`, PRECISION being 0): refused, never executed.
+            record.update(
+                failure_reason="planning_failed",
+                diagnostics={
+                    "plan": dict(plan.diagnostics),
+                    "plan_type_mismatch": True,
+                    "error": f"planner {task['planner']!r} returned a {plan.grasp_type.label!r} "
+                    f"plan when {requested.label!r} was requested; not executed",
+                },
+            )
+            plan = None
+    if plan is not None:
         try:
             _obs, _reward, _term, _trunc, info = env.step(plan.to_action())
         except InvalidActionError as exc:

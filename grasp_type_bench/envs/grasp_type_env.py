@@ -258,6 +258,8 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self.trial_frames: list[np.ndarray] = []
         #: The trial phase of each of :attr:`trial_frames`.
         self.trial_frame_phases: list[str] = []
+        #: The recorder of the last trial (frames, phases, times [s], qpos), or None.
+        self.trial_recording: TrialRecorder | None = None
         self._pending_frames: list[np.ndarray] = []  # rgb_array_list: not yet returned
 
     # ------------------------------------------------------------------ reset
@@ -379,7 +381,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._episode = {"object_id": object_id, "object_pose": true_pose.tolist(), "spawn": how}
         obs = self._observe(scene)
         self._initial_obs = obs if self.final_observation == "initial" else None
-        self.trial_frames, self.trial_frame_phases = [], []
+        self.trial_frames, self.trial_frame_phases, self.trial_recording = [], [], None
         if self.render_mode == "rgb_array_list":
             self._pending_frames = [self._rgb_renderer(scene).render(scene.data)]
         return _copy_obs(obs) if self._initial_obs is not None else obs, copy.deepcopy(
@@ -410,6 +412,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         if recorder is not None:
             recorder.finish(scene.data)
             self.trial_frames, self.trial_frame_phases = recorder.frames, recorder.phases
+            self.trial_recording = recorder
             if self.render_mode == "rgb_array_list":
                 self._pending_frames.extend(recorder.frames)
         info = {

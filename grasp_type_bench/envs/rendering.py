@@ -156,8 +156,11 @@ class TrialRecorder:
     Attributes:
         frames: The recorded (H, W, 3) uint8 frames, in order.
         phases: The trial phase of each frame (``"pre_grasp"``, ``"approach"``, ``"close"``,
-            ``"lift"``, ``"hold"``).
+            ``"lift"``, ``"hold"``; ``"end"`` for the final state of a trial that ended before the
+            pre-grasp, e.g. unreachable).
         times: Simulated time of each frame since the first [s].
+        qpos: The simulator's ``qpos`` at each frame (to replay the trial, e.g. in
+            ``mujoco.viewer``).
     """
 
     def __init__(self, renderer: FrameRenderer, fps: float) -> None:
@@ -168,6 +171,7 @@ class TrialRecorder:
         self.frames: list[np.ndarray] = []
         self.phases: list[str] = []
         self.times: list[float] = []
+        self.qpos: list[np.ndarray] = []
         self._start: float | None = None
         self._next = 0.0
 
@@ -178,14 +182,16 @@ class TrialRecorder:
         self.frames.append(self.renderer.render(data))
         self.phases.append(phase)
         self.times.append(float(data.time) - self._start)
+        self.qpos.append(np.array(data.qpos))
 
     def finish(self, data: mujoco.MjData) -> None:
         """End the recording on the final state (after ``mj_forward``): a frame of it replaces
         the last one when that was taken at the same time, else it is added."""
         if self._start is not None and float(data.time) - self._start <= self.times[-1] + 1e-9:
             self.frames[-1] = self.renderer.render(data)
+            self.qpos[-1] = np.array(data.qpos)
         else:
-            self.add(data, self.phases[-1] if self.phases else "pre_grasp")
+            self.add(data, self.phases[-1] if self.phases else "end")
 
     def __call__(self, data: mujoco.MjData, phase: str) -> None:
         t = 0.0 if self._start is None else float(data.time) - self._start

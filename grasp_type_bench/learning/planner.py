@@ -12,20 +12,23 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
-from grasp_type_bench.learning.errors import ProtocolMismatchError
-from grasp_type_bench.learning.inference import InferenceConfig, InferenceResult, infer_grasp
-from grasp_type_bench.learning.serialization import load_models
-from grasp_type_bench.learning.training import TrainedModels
+from grasp_type_bench.learning.errors import ModelNotFoundError, ProtocolMismatchError
 from grasp_type_bench.paths import assets_dir
 from grasp_type_bench.planners.base import GraspPlan, resolve_grasp_type
 from grasp_type_bench.planners.heuristic import HeuristicPlanner
 from grasp_type_bench.planners.registry import register_planner
+
+if TYPE_CHECKING:
+    # scikit-learn and scipy.optimize load with the models, not with this module, so the
+    # registry (and the CLI's checks of planner names) does not pay for them
+    from grasp_type_bench.learning.inference import InferenceResult
+    from grasp_type_bench.learning.training import TrainedModels
 
 __all__ = ["DEFAULT_MODEL_FILE", "TypeAwarePlanner", "TypeFreePlanner", "default_model_path"]
 
@@ -69,6 +72,9 @@ class _LearnedPlanner:
         seed: int | None = None,
         check_protocol: bool = True,
     ) -> None:
+        from grasp_type_bench.learning.inference import InferenceConfig
+        from grasp_type_bench.learning.serialization import load_models
+
         path = Path(model_path) if model_path is not None else default_model_path()
         self.model_path = path
         self.check_protocol = bool(check_protocol)
@@ -83,6 +89,30 @@ class _LearnedPlanner:
         # unless the heuristic options say otherwise.
         options = {"plan_noise": False, **dict(heuristic or {})}
         self._heuristic = HeuristicPlanner(seed=seed, **options)
+
+    @classmethod
+    def validate_kwargs(cls, **kwargs: Any) -> None:
+        """Check keyword arguments without loading the model (the registry's ``check``): the
+        model file exists and the heuristic options are valid.
+
+        Raises:
+            ModelNotFoundError: No model file at ``model_path`` (or the bundled default).
+            ConfigError: Invalid heuristic options.
+        """
+        model_path = kwargs.get("model_path")
+        path = Path(model_path) if model_path is not None else default_model_path()
+        if not path.is_file():
+            raise ModelNotFoundError(
+                f"planner {cls.name!r}: no model file at {str(path)!r}; train one with "
+                "`grasp-type-bench train --data DIR --out FILE` and pass model_path"
+            )
+        heuristic = kwargs.get("heuristic") or {}
+        if not isinstance(heuristic, Mapping):
+            raise ConfigError(
+                f"planner {cls.name!r}: heuristic must be a dict of heuristic planner options, "
+                f"got {heuristic!r}"
+            )
+        HeuristicPlanner.validate_kwargs(**{"plan_noise": False, **dict(heuristic)})
 
     def reset(self, seed: int | None = None) -> None:
         """Re-seed the heuristic initialiser (inference itself is deterministic)."""
@@ -204,6 +234,8 @@ class TypeAwarePlanner(_LearnedPlanner):
         inits, faces = {}, {}
         for t in types:
             inits[t], faces[t.label] = self._initial_theta(feats, camera, t)
+        from grasp_type_bench.learning.inference import infer_grasp
+
         result = infer_grasp(
             self.models.type_models, o, inits, grasp_type=wanted, config=self.inference
         )
@@ -273,6 +305,8 @@ class TypeFreePlanner(_LearnedPlanner):
         executed = self.default_type if wanted is None else wanted
         feats, o, camera = self._perceive(observation)
         theta0, face = self._initial_theta(feats, camera, self.init_type)
+        from grasp_type_bench.learning.inference import infer_grasp
+
         # One model for every type: infer_grasp with a single entry keyed by the executed type.
         result = infer_grasp({executed: self.models.type_free}, o, theta0, config=self.inference)
         return self._plan_from(

@@ -32,6 +32,7 @@ if TYPE_CHECKING:
         PlannerInfo,
         PlannerRegistry,
         available_planners,
+        check_planner_kwargs,
         make_planner,
         register_planner,
     )
@@ -51,6 +52,7 @@ _EXPORTS: dict[str, str] = {
     "PlannerInfo": "registry",
     "PlannerRegistry": "registry",
     "available_planners": "registry",
+    "check_planner_kwargs": "registry",
     "make_planner": "registry",
     "register_planner": "registry",
 }
@@ -69,6 +71,7 @@ __all__ = [
     "UnknownPlannerError",
     "UnsupportedGraspTypeError",
     "available_planners",
+    "check_planner_kwargs",
     "make_planner",
     "register_planner",
     "resolve_grasp_type",

@@ -108,6 +108,20 @@ class HeuristicPlanner:
             raise ConfigError(f"heuristic planner: invalid perception options: {exc}") from None
         self._rng = np.random.default_rng(seed)
 
+    @classmethod
+    def validate_kwargs(cls, **options: Any) -> None:
+        """Check constructor options without building the planner (the registry's ``check``).
+
+        Raises:
+            ConfigError: An unknown option or an invalid value.
+        """
+        options.pop("seed", None)
+        config = HeuristicConfig.from_kwargs(**options)
+        try:
+            PerceptionConfig(**(config.perception or {}))
+        except TypeError as exc:
+            raise ConfigError(f"heuristic planner: invalid perception options: {exc}") from None
+
     def reset(self, seed: int | None = None) -> None:
         """Re-seed the noise generator: the same seed gives the same plans."""
         self._rng = np.random.default_rng(seed)

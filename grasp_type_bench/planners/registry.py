@@ -42,6 +42,7 @@ __all__ = [
     "PlannerInfo",
     "PlannerRegistry",
     "available_planners",
+    "check_planner_kwargs",
     "make_planner",
     "register_planner",
 ]
@@ -235,6 +236,45 @@ class PlannerRegistry:
         """Info on every registered planner, sorted by name."""
         return [self.info(n) for n in self.names()]
 
+    def check(self, name: str, **kwargs: Any) -> None:
+        """Check a planner name and its keyword arguments without constructing it.
+
+        The arguments are bound to the constructor's signature, then passed to the target's
+        optional ``validate_kwargs(**kwargs)`` (a classmethod or function that raises on bad
+        values, e.g. unknown options of a ``**options`` constructor), so a command can refuse
+        bad input before any work starts.
+
+        Raises:
+            UnknownPlannerError: No planner of that name (lists the names, suggests one).
+            ConfigError: A keyword argument is not JSON-serialisable or not accepted.
+            PlannerLoadError: The target cannot be imported.
+        """
+        _check_json_kwargs(name, kwargs)
+        entry = self._entry(name)
+        target = self._load(entry)
+        self._bind(entry, target, kwargs)
+        validate = getattr(target, "validate_kwargs", None)
+        if callable(validate):
+            validate(**kwargs)
+
+    def _bind(self, entry: _Entry, target: Any, kwargs: dict[str, Any]) -> None:
+        try:
+            inspect.signature(target).bind(**kwargs)
+        except TypeError as exc:
+            params = [p for p in inspect.signature(target).parameters if p not in ("self",)]
+            hints = [
+                f"{key!r} -> {close[0]!r}"
+                for key in sorted(set(kwargs) - set(params))
+                if (close := difflib.get_close_matches(key, params, n=1))
+            ]
+            hint = f" (did you mean {', '.join(hints)}?)" if hints else ""
+            raise ConfigError(
+                f"planner {entry.name!r} ({entry.target}) rejects keyword arguments "
+                f"{sorted(kwargs)}: {exc}{hint}; accepted: {', '.join(params) or '(none)'}"
+            ) from None
+        except ValueError:  # no signature (builtin callables): let the call decide
+            pass
+
     def make(self, name: str, **kwargs: Any) -> Planner:
         """Construct the planner ``name`` from JSON-serialisable keyword arguments.
 
@@ -246,16 +286,7 @@ class PlannerRegistry:
         _check_json_kwargs(name, kwargs)
         entry = self._entry(name)
         target = self._load(entry)
-        try:
-            inspect.signature(target).bind(**kwargs)
-        except TypeError as exc:
-            params = [p for p in inspect.signature(target).parameters if p not in ("self",)]
-            raise ConfigError(
-                f"planner {name!r} ({entry.target}) rejects keyword arguments {sorted(kwargs)}: "
-                f"{exc}; accepted: {', '.join(params) or '(none)'}"
-            ) from None
-        except ValueError:  # no signature (builtin callables): let the call decide
-            pass
+        self._bind(entry, target, kwargs)
         planner = target(**kwargs)
         if not isinstance(planner, Planner):
             members = ("name", "version", "supported_types", "reset", "plan")
@@ -298,6 +329,18 @@ def make_planner(name: str, **kwargs: Any) -> Planner:
         PlannerLoadError: The plugin cannot be imported or does not build a Planner.
     """
     return _REGISTRY.make(name, **kwargs)
+
+
+def check_planner_kwargs(name: str, **kwargs: Any) -> None:
+    """Check a planner name and keyword arguments without constructing the planner (see
+    :meth:`PlannerRegistry.check`); what a command runs before any work starts.
+
+    Raises:
+        UnknownPlannerError: No such name; the message lists the names and a did-you-mean.
+        ConfigError: A keyword argument is not JSON-serialisable, not accepted or invalid.
+        PlannerLoadError: The plugin cannot be imported.
+    """
+    _REGISTRY.check(name, **kwargs)
 
 
 def available_planners() -> list[PlannerInfo]:
