@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-__all__ = ["ENV_IDS", "register_envs"]
+from grasp_type_bench.envs.wrappers import FlatGraspAction
+
+__all__ = ["ENV_IDS", "FlatGraspAction", "register_envs"]
 
 ENV_IDS = ("GraspType-v0", "GraspTypeFloating-v0")
 
