@@ -18,6 +18,7 @@ from grasp_type_bench._lazy import lazy_exports
 
 if TYPE_CHECKING:
     from grasp_type_bench.planners.base import GraspPlan, Planner, resolve_grasp_type
+    from grasp_type_bench.planners.contract import ContractCheck, ContractReport, check_planner
     from grasp_type_bench.planners.errors import (
         DuplicatePlannerError,
         InvalidPlanError,
@@ -41,6 +42,9 @@ _EXPORTS: dict[str, str] = {
     "GraspPlan": "base",
     "Planner": "base",
     "resolve_grasp_type": "base",
+    "ContractCheck": "contract",
+    "ContractReport": "contract",
+    "check_planner": "contract",
     "DuplicatePlannerError": "errors",
     "InvalidPlanError": "errors",
     "PlannerLoadError": "errors",
@@ -59,6 +63,8 @@ _EXPORTS: dict[str, str] = {
 
 __all__ = [
     "ENTRY_POINT_GROUP",
+    "ContractCheck",
+    "ContractReport",
     "DuplicatePlannerError",
     "GraspPlan",
     "HeuristicConfig",
@@ -71,6 +77,7 @@ __all__ = [
     "UnknownPlannerError",
     "UnsupportedGraspTypeError",
     "available_planners",
+    "check_planner",
     "check_planner_kwargs",
     "make_planner",
     "register_planner",

@@ -28,6 +28,19 @@ def register(subparsers: Any) -> None:
     p.add_argument("--json", action="store_true", help="print a JSON list instead of a table")
     p.set_defaults(func=_list_planners)
 
+    c = subparsers.add_parser(
+        "check-planner",
+        help="check a planner (built-in or plugin) against the planner contract",
+        description="Build the planner, plan on real observations of built-in objects and check "
+        "what the benchmark relies on: name, version and supported types, a GraspPlan of the "
+        "requested type for every supported type, an action the env accepts, determinism for a "
+        "seed, and the errors for unsupported and unknown types. Exits 1 when a check fails.",
+    )
+    c.add_argument("name", help="registered planner name")
+    c.add_argument("--planner-kwargs", default=None, help="JSON object of constructor arguments")
+    c.add_argument("--seed", type=int, default=0, help="seed of the determinism checks [0]")
+    c.set_defaults(func=_check_planner)
+
 
 def format_planner_table(rows: list[tuple[str, str, str, str]]) -> str:
     """Plain-text table of ``(name, version, types, distribution)`` rows, columns aligned."""
@@ -64,3 +77,14 @@ def _list_planners(args: argparse.Namespace) -> int:
     ]
     print(format_planner_table(rows))
     return 0
+
+
+def _check_planner(args: argparse.Namespace) -> int:
+    from grasp_type_bench import preflight
+    from grasp_type_bench.planners.contract import check_planner
+
+    kwargs = preflight.parse_json_object(args.planner_kwargs, "--planner-kwargs") or {}
+    preflight.check_planners([args.name], {args.name: kwargs})
+    report = check_planner(args.name, kwargs, seed=args.seed)
+    print("\n".join(report.lines()))
+    return 0 if report.ok else 1
