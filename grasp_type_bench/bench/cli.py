@@ -173,6 +173,16 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from grasp_type_bench.bench.errors import ResultsNotFoundError
+
+    results = Path(args.results_dir) / "results.jsonl"
+    if not results.is_file():  # before the report machinery is imported
+        raise ResultsNotFoundError(
+            f"no benchmark results in {Path(args.results_dir)}: looked for {results}. "
+            "Run `grasp-type-bench bench --out DIR` first"
+        )
     _print_report(
         args.results_dir,
         args.out,

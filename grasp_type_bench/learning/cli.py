@@ -55,9 +55,17 @@ def _collect(args: argparse.Namespace) -> int:
     import json
     import sys
 
+    from grasp_type_bench import preflight
+
+    # Every check before any work: a typo stops the command here, with no --out directory.
+    heuristic_given = preflight.parse_json_object(args.heuristic, "--heuristic")
+    ids = preflight.parse_object_ids(args.objects)
+    if heuristic_given is not None:
+        preflight.check_planners(["heuristic"], {"heuristic": heuristic_given})
+    preflight.check_objects_available(ids)
+
     from tqdm import tqdm
 
-    from grasp_type_bench.errors import ConfigError
     from grasp_type_bench.learning.collection import (
         COLLECTION_HEURISTIC,
         CollectionConfig,
@@ -65,23 +73,8 @@ def _collect(args: argparse.Namespace) -> int:
         collection_types,
         summary_lines,
     )
-    from grasp_type_bench.objects import object_set
 
-    if args.heuristic is None:
-        heuristic = dict(COLLECTION_HEURISTIC)
-    else:
-        try:
-            heuristic = json.loads(args.heuristic)
-        except json.JSONDecodeError as exc:
-            raise ConfigError(
-                f"--heuristic must be a JSON object, got {args.heuristic!r}: {exc}"
-            ) from None
-        if not isinstance(heuristic, dict):
-            raise ConfigError(f"--heuristic must be a JSON object, got {args.heuristic!r}")
-    if "," in args.objects or "/" in args.objects:
-        ids = tuple(o.strip() for o in args.objects.split(",") if o.strip())
-    else:
-        ids = tuple(object_set(args.objects))
+    heuristic = dict(COLLECTION_HEURISTIC) if heuristic_given is None else heuristic_given
     types = collection_types(args.type)
     config = CollectionConfig(
         object_ids=ids,
@@ -166,6 +159,23 @@ def _execution_protocol_of(data: str) -> dict[str, Any] | None:
 
 
 def _train(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from grasp_type_bench.errors import ConfigError
+
+    # Checks before the (slow) imports and the training.
+    if not Path(args.data).exists():
+        raise ConfigError(
+            f"--data {args.data!r} does not exist: give a dataset .npz file or a collection "
+            "directory (`grasp-type-bench collect --out DIR`)"
+        )
+    if not Path(args.out).parent.is_dir():
+        raise ConfigError(
+            f"--out {args.out!r}: directory {str(Path(args.out).parent)!r} does not exist"
+        )
+    if args.k < 1:
+        raise ConfigError(f"--k must be >= 1 (successes per grasp type), got {args.k}")
+
     from grasp_type_bench.learning.dataset import compose_training_set, load_dataset
     from grasp_type_bench.learning.evaluation import evaluate_classifiers, format_evaluation
     from grasp_type_bench.learning.models import GraspModelConfig

@@ -12,15 +12,30 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import trimesh
 
-from grasp_type_bench.objects import shapes as sh
+if TYPE_CHECKING:
+    import trimesh
+
+    from grasp_type_bench.objects import shapes as sh
+else:
+
+    class _Shapes:
+        """The shapes module, imported on first use: reading the recipes (the catalog, the
+        CLI's checks of object ids) does not load trimesh, only building a shape does."""
+
+        def __getattr__(self, name: str) -> Any:
+            from grasp_type_bench.objects import shapes
+
+            return getattr(shapes, name)
+
+    sh = _Shapes()
 
 __all__ = ["BUILTIN_RECIPES", "BuiltinRecipe", "build_parts"]
 
-Parts = list[trimesh.Trimesh]
+Parts = list["trimesh.Trimesh"]
 
 
 @dataclass(frozen=True)

@@ -12,14 +12,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
-from grasp_type_bench.perception import Features, OrientedBox, PerceptionConfig, extract_features
 from grasp_type_bench.planners.base import GraspPlan, resolve_grasp_type
 from grasp_type_bench.planners.faces import (
     BoxFace,
@@ -29,6 +27,10 @@ from grasp_type_bench.planners.faces import (
 )
 from grasp_type_bench.planners.heuristic_config import HeuristicConfig, preshape_sampling_ranges
 from grasp_type_bench.planners.registry import register_planner
+
+if TYPE_CHECKING:
+    # perception (and scipy) load when a planner is built, not when the registry lists it
+    from grasp_type_bench.perception import Features, OrientedBox
 
 __all__ = ["HeuristicPlanner"]
 
@@ -103,6 +105,8 @@ class HeuristicPlanner:
         self.config = HeuristicConfig.from_kwargs(**options)
         self._ranges = preshape_sampling_ranges(thumb_j0=self.config.thumb_j0)
         try:
+            from grasp_type_bench.perception import PerceptionConfig
+
             self._perception_config = PerceptionConfig(**(self.config.perception or {}))
         except TypeError as exc:
             raise ConfigError(f"heuristic planner: invalid perception options: {exc}") from None
@@ -118,7 +122,10 @@ class HeuristicPlanner:
         options.pop("seed", None)
         config = HeuristicConfig.from_kwargs(**options)
         try:
-            PerceptionConfig(**(config.perception or {}))
+            if config.perception:
+                from grasp_type_bench.perception import PerceptionConfig
+
+                PerceptionConfig(**config.perception)
         except TypeError as exc:
             raise ConfigError(f"heuristic planner: invalid perception options: {exc}") from None
 
@@ -134,6 +141,8 @@ class HeuristicPlanner:
             SegmentationError: No object could be segmented (out of view, occluded).
         """
         _camera_position(observation)
+        from grasp_type_bench.perception import extract_features
+
         return extract_features(
             np.asarray(observation["depth"]),
             np.asarray(observation["intrinsics"], dtype=np.float64),
@@ -254,6 +263,8 @@ class HeuristicPlanner:
         noise: bool,
         start: float,
     ) -> GraspPlan:
+        from scipy.spatial.transform import Rotation
+
         cfg = self.config
         standoff = cfg.standoff(gtype)
         position = face_anchor(face, features.points) + standoff * face.normal

@@ -265,7 +265,7 @@ class PlannerRegistry:
             hints = [
                 f"{key!r} -> {close[0]!r}"
                 for key in sorted(set(kwargs) - set(params))
-                if (close := difflib.get_close_matches(key, params, n=1))
+                if (close := difflib.get_close_matches(key, params, n=1, cutoff=0.5))
             ]
             hint = f" (did you mean {', '.join(hints)}?)" if hints else ""
             raise ConfigError(
