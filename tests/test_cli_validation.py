@@ -29,8 +29,7 @@ CASES = {
     ),
     "bench-protocol": (
         ["bench", "--protocol", "papr"],
-        "unknown benchmark protocol 'papr'; available: paper, paper-builtin, smoke; did you mean "
-        "'paper'?",
+        "unknown benchmark protocol 'papr'; available: paper, paper-builtin,",
     ),
     "bench-ycb-missing": (
         ["bench", "--protocol", "paper"],

@@ -101,13 +101,15 @@ def replay_trial(
     """
     import gymnasium as gym
 
-    from grasp_type_bench.bench.trial import _env_kwargs, run_trial_in
+    from grasp_type_bench.bench.trial import _env_kwargs, _get_planner, is_privileged, run_trial_in
 
     protocol = BenchmarkProtocol.from_dict(task["protocol"])
+    planner = _get_planner(str(task["planner"]), task.get("planner_kwargs") or {})
     env = gym.make(
         protocol.env_id,
         object_ids=[str(task["object_id"])],
         final_observation="initial",
+        privileged=is_privileged(planner),
         render_mode="rgb_array",
         render_fps=fps,
         render_camera=dict(view) if view is not None else None,

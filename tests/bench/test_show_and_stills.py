@@ -21,8 +21,8 @@ from grasp_type_bench.bench.replay import cell_task, replay_trial, still_frame
 from grasp_type_bench.errors import ConfigError
 
 HAS_FFMPEG = all(importlib.util.find_spec(m) for m in ("imageio", "imageio_ffmpeg"))
-#: A paper-builtin cell whose trial reaches the lift (type-free lifts the juice box here).
-CELL = ("type-free", "builtin/orange_juice_box", 3, "precision")
+#: A paper-builtin cell whose trial reaches the lift (the heuristic lifts the juice box here).
+CELL = ("heuristic", "builtin/orange_juice_box", 0, "precision")
 
 
 def _read_video(path: Path) -> list[np.ndarray]:
