@@ -2,7 +2,7 @@
 
 Usage::
 
-    GRASP_TYPE_BENCH_YCB=../shared/assets/ycb OMP_NUM_THREADS=1 \\
+    GRASP_TYPE_BENCH_YCB=/path/to/ycb OMP_NUM_THREADS=1 \\
         .venv/bin/python benchmarks/bench_objects.py [--set paper] [--repeats 5] [--json out.json]
 
 Each object is loaded once into an empty temporary cache (a miss: mesh load, CoACD, mass

@@ -29,7 +29,7 @@ def ycb_root() -> Path:
     """The YCB data root from ``$GRASP_TYPE_BENCH_YCB``; skips when unset or missing."""
     root = os.environ.get("GRASP_TYPE_BENCH_YCB")
     if not root:
-        pytest.skip("GRASP_TYPE_BENCH_YCB is not set (CI sets it to ../shared/assets/ycb)")
+        pytest.skip("GRASP_TYPE_BENCH_YCB is not set (CI sets it, see .ci/run)")
     path = Path(root)
     if not path.is_dir():
         pytest.skip(f"GRASP_TYPE_BENCH_YCB={root} is not a directory")

@@ -1,7 +1,7 @@
 <!--
   The grasping scene of Lu & Hermans (2019), re-expressed in grasp-type-bench's world frame: z up,
   floor at z = 0, robot base at the origin facing +x. Table top at z = 0.59 m, 0.61 m deep (x) and
-  0.9125 m wide (y) (paper simulation constants, REFERENCE.md §3). The robot stands on a pedestal;
+  0.9125 m wide (y) (paper simulation constants, docs/method.md §3). The robot stands on a pedestal;
   its height and the table's distance are chosen so the whole spawn region is reachable for top and
   side grasps (docs/robot.md). The robot, the object and the depth camera are added by
   grasp_type_bench/sim/scene.py with mujoco.MjSpec.

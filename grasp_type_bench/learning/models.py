@@ -31,7 +31,7 @@ _LOG_2PI = float(np.log(2.0 * np.pi))
 
 @dataclass(frozen=True)
 class GraspModelConfig:
-    """How the grasp models are trained (defaults: the paper and its code, REFERENCE.md §1).
+    """How the grasp models are trained (defaults: the paper and its code, docs/method.md §1).
 
     Attributes:
         k: Successes per type in the training set (failures: ``failure_ratio * k``). >= 2 so

@@ -3,7 +3,7 @@
 YCB masses and bounding-box sizes restate the YCB object list (the mass sheet of the YCB Object
 and Model Set, Calli et al. 2015, as redistributed in elpis-lab/ycb_dataset scripts/ycb_mass.json)
 and the measured google_16k meshes. Objects without a known mass get volume x 100 kg/m^3, the
-paper's default density (REFERENCE.md §3).
+paper's default density (docs/method.md §3).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ __all__ = [
     "suggest",
 ]
 
-#: Density used when no mass is known [kg/m^3] (paper's simulation default, REFERENCE.md §3).
+#: Density used when no mass is known [kg/m^3] (paper's simulation default, docs/method.md §3).
 DEFAULT_DENSITY = 100.0
 
 Source = Literal["ycb", "bigbird", "builtin"]

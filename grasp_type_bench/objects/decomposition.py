@@ -2,7 +2,8 @@
 
 MuJoCo collides a mesh geom by its convex hull, so a mug's cavity or a pitcher's handle hole would
 be filled; each CoACD hull becomes its own collision geom instead. CoACD 1.0.14 is deterministic for
-a fixed seed (FINDINGS.md). Its defaults cost ~17-20 s per 20k-triangle scan on 2 threads, so the
+a fixed seed (docs/performance.md, "Early measurements"). Its defaults cost ~17-20 s per
+20k-triangle scan on 2 threads, so the
 defaults here trade a little concavity error for speed (measured in docs/objects.md): a coarser
 manifold pre-processing grid, fewer concavity samples, a shallower and narrower tree search, and a
 cap on the hull count. (Decimating the scan before CoACD was measured too and made it slower:

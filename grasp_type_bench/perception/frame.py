@@ -120,7 +120,7 @@ class OrientedBox:
         return self.center + (signs * (self.extents / 2)) @ self.rotation.T
 
     def world_aligned(self) -> OrientedBox:
-        """The same box with its axes relabelled to those nearest world x, y, z (REFERENCE.md §4).
+        """The same box with its axes relabelled to those nearest world x, y, z (docs/method.md §4).
 
         Axis 2 is the box axis most parallel to world z, signed to point up; axis 0 is the one of
         the other two most parallel to world x, signed to point along +x; axis 1 = axis 2 × axis 0

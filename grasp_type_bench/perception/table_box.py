@@ -3,7 +3,7 @@
 The principal-axis box of :func:`~grasp_type_bench.perception.oriented_box` follows the paper's
 object frame, and the PCA of a *visible* surface (top and front faces only) tilts that frame by a
 few degrees for box-like objects (docs/perception.md). For the heuristic planner's faces
-(REFERENCE.md §4) this box is often the better choice: its z axis is the table normal, its x/y
+(docs/method.md §4) this box is often the better choice: its z axis is the table normal, its x/y
 axes are the sides of the minimum-area rectangle around the points projected onto the table, and
 it reaches down to the table (the segmentation drops the object's lowest ``min_height``).
 """

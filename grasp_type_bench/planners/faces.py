@@ -1,4 +1,4 @@
-"""Box-face geometry of the heuristic planner (REFERENCE.md §4, paper Sec. IV-A).
+"""Box-face geometry of the heuristic planner (docs/method.md §4, paper Sec. IV-A).
 
 Pure functions on an oriented bounding box given as arrays (centre, rotation, extents), so they can
 be checked on boxes with known answers. The planner in :mod:`.heuristic` feeds them the box that

@@ -1,4 +1,4 @@
-"""The paper's geometric heuristic planner (Sec. IV-A; REFERENCE.md §4), named ``heuristic``.
+"""The paper's geometric heuristic planner (Sec. IV-A; docs/method.md §4), named ``heuristic``.
 
 From the depth observation: segment the object (perception), fit an oriented bounding box, take
 the candidate faces (top, and the sides facing the camera or the robot; the top only for objects

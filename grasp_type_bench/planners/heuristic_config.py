@@ -1,4 +1,4 @@
-"""Settings of the heuristic planner (REFERENCE.md §4), as one frozen, validated dataclass."""
+"""Settings of the heuristic planner (docs/method.md §4), as one frozen, validated dataclass."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ class HeuristicConfig:
         orientation_sigma: Std of the palm orientation noise, a rotation vector drawn per axis
             [rad]. Our choice, 0.05 (about 3°); the paper says only "small".
         small_object_height: Objects whose box is lower than this are grasped from the top only
-            [m] (REFERENCE.md §4: 3 cm).
+            [m] (docs/method.md §4: 3 cm).
         facing_cos_min: A side face is a candidate when the cosine between its outward normal and
             the direction to the camera (or to the robot base) exceeds this.
         table_clearance: Lowest palm height above the table plane for side-face grasps [m],
@@ -49,7 +49,7 @@ class HeuristicConfig:
             out along the palm normal, past a 6 cm standoff).
         robot_position: Robot base position in the world [m] (the arm stands at the origin).
         box_fit: Which bounding box the faces come from, relabelled to the axes nearest world
-            x, y, z (REFERENCE.md §4). ``"upright"`` (default): perception's ``table_box``,
+            x, y, z (docs/method.md §4). ``"upright"`` (default): perception's ``table_box``,
             standing on the table plane (vertical axis = table normal, footprint = minimum-area
             rectangle, bottom on the table). ``"perception"``: perception's box along the
             cloud's 3-D principal axes (the paper's object frame). On a partial view that box
@@ -158,7 +158,7 @@ def _non_negative(name: str, value: object) -> None:
 def preshape_sampling_ranges(
     limits: np.ndarray = PRESHAPE_PLANNING_LIMITS, thumb_j0: float | None = None
 ) -> np.ndarray:
-    """The reduced preshape ranges the heuristic samples from (REFERENCE.md §4).
+    """The reduced preshape ranges the heuristic samples from (docs/method.md §4).
 
     Within the planning limits (mid = centre, span = width of a joint's range): finger j0 in
     mid ± 25 % of span; finger j1 in [mid − 50 % of span, mid]; thumb j0 at its upper bound;

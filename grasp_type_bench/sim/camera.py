@@ -1,6 +1,6 @@
 """Metric depth rendering (Kinect-v2-like) with ``mujoco.Renderer``.
 
-``mujoco.Renderer``'s depth is exact against ray casting (FINDINGS.md: p99 error 0.001 mm);
+``mujoco.Renderer``'s depth is exact against ray casting (p99 error 0.001 mm, docs/performance.md);
 dm_control's ``Physics.render(depth=True)`` is not, so it is not used. Depth is planar (along the
 optical axis) in metres, float32; pixels with no return or outside the sensor range read 0.
 """

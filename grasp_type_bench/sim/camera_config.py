@@ -1,4 +1,4 @@
-"""Depth-camera settings (Kinect v2 depth stream, REFERENCE.md §3)."""
+"""Depth-camera settings (Kinect v2 depth stream, docs/method.md §3)."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
 Env logic has no string literals for model names: it imports them from here.
 
-Allegro joint order (REFERENCE.md §5): index 0-3, middle 4-7, ring 8-11, thumb 12-15. Within a
+Allegro joint order (docs/method.md §5): index 0-3, middle 4-7, ring 8-11, thumb 12-15. Within a
 finger ``j0`` is the base (abduction) joint, ``j1`` MCP, ``j2`` PIP, ``j3`` DIP flexion; for the
 thumb ``j0`` (joint 12) is rotation/opposition, ``j1`` (13) abduction, ``j2`` (14) MCP, ``j3`` (15)
 IP flexion.
@@ -123,11 +123,11 @@ def _planning_limits() -> np.ndarray:
     return np.stack([lo, hi], axis=1)
 
 
-#: (8, 2) preshape bounds used by the planners: the paper code's bounds (REFERENCE.md §3)
+#: (8, 2) preshape bounds used by the planners: the paper code's bounds (docs/method.md §3)
 #: intersected with the URDF limits.
 PRESHAPE_PLANNING_LIMITS: np.ndarray = _planning_limits()
 
-#: Table (paper scene, REFERENCE.md §3): top 0.59 m above the floor, 0.61 m deep (along world x,
+#: Table (paper scene, docs/method.md §3): top 0.59 m above the floor, 0.61 m deep (along world x,
 #: away from the robot) and 0.9125 m wide (along world y).
 TABLE_TOP_Z = 0.59
 #: Simulated time a placed object is left to settle on the table (env reset, scripted scenes) [s].

@@ -1,8 +1,8 @@
 """Hand-object contacts and the executed grasp type.
 
-Definition (REFERENCE.md §5, after Cutkosky 1989 / Feix 2016): a *precision* grasp holds the object
-with the tips of the fingers and thumb; a *power* grasp has large contact areas on the fingers
-**and** palm. From the simulator's contacts at the end of the hold:
+Definition (docs/method.md §5, after Cutkosky 1989 / Feix 2016): a *precision* grasp holds the
+object with the tips of the fingers and thumb; a *power* grasp has large contact areas on the
+fingers **and** palm. From the simulator's contacts at the end of the hold:
 
 1. Keep hand-object contacts whose normal force is at least ``min_force`` [N] ("carry force").
 2. None left: executed type ``none``.

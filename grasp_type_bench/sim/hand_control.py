@@ -1,4 +1,4 @@
-"""The type-specific closing controllers (paper Sec. IV-A, REFERENCE.md §5).
+"""The type-specific closing controllers (paper Sec. IV-A, docs/method.md §5).
 
 * Power closes joints 1, 2, 3 of each non-thumb finger and thumb joints 14, 15.
 * Precision closes joints 1, 2 of each non-thumb finger (the distal joint stays open) and
@@ -46,7 +46,7 @@ class CloseConfig:
             0.2; we close 8x faster to keep trials short (measured in docs/performance.md).
         thumb_speed: Closing velocity of thumb joints [rad/s] (code: 0.25, scaled the same).
         max_lead: Largest allowed gap between a joint's target and its measured angle [rad]
-            (FINDINGS.md: more lets fingers slam into and sink into objects).
+            (more lets fingers slam into and sink into objects: docs/performance.md).
         stall_speed: A closing joint with a pinned target has stalled when it moves slower than
             this [rad/s].
         pin_tolerance: A target is pinned when it is within this of ``max_lead`` ahead of its

@@ -1,9 +1,10 @@
 """The physics protocol: every simulator setting that decides whether a grasp holds.
 
-Success rates are only comparable at a fixed protocol (REFERENCE.md §8), so the settings live in
+Success rates are only comparable at a fixed protocol (docs/method.md §8), so the settings live in
 one frozen, hashed place and every result records the hash. The defaults were chosen by the
 experiment in ``benchmarks/bench_grasp_hold.py`` (results in ``docs/physics.md``), starting from the
-settings measured in ``FINDINGS.md``: implicit-fast integration, elliptic friction cones,
+settings measured early (``docs/performance.md``, "Early measurements"): implicit-fast
+integration, elliptic friction cones,
 impratio 10, a stiff object contact that wins over the hand's by priority.
 
 Named protocols (:data:`PHYSICS_PROTOCOLS`):

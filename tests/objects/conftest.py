@@ -21,7 +21,7 @@ def ycb_root() -> Path:
     """The YCB data root from $GRASP_TYPE_BENCH_YCB; skips the test when it is unset."""
     value = os.environ.get(ENV_YCB)
     if not value:
-        pytest.skip(f"needs the YCB data root: export {ENV_YCB}=../shared/assets/ycb")
+        pytest.skip(f"needs the YCB data root: export {ENV_YCB}=/path/to/ycb")
     path = Path(value)
     if not path.is_dir():
         pytest.skip(f"${ENV_YCB}={value} is not a directory")

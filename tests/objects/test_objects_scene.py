@@ -32,7 +32,7 @@ REGION = ((C.TABLE_CENTER_XY[0] - 0.1, C.TABLE_CENTER_XY[0] + 0.1), (-0.1, 0.1))
 
 def _load(set_name: str, object_id: str) -> ObjectAsset:
     if get_entry(object_id).source == "ycb" and not os.environ.get("GRASP_TYPE_BENCH_YCB"):
-        pytest.skip("needs the YCB data root: export GRASP_TYPE_BENCH_YCB=../shared/assets/ycb")
+        pytest.skip("needs the YCB data root: export GRASP_TYPE_BENCH_YCB=/path/to/ycb")
     return load_object(object_id, coacd_params=CHEAP if set_name == "ycb-train" else None)
 
 

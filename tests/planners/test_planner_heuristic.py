@@ -1,4 +1,4 @@
-"""The heuristic planner on ray-cast depth images of boxes on the table (REFERENCE.md §4)."""
+"""The heuristic planner on ray-cast depth images of boxes on the table (docs/method.md §4)."""
 
 from __future__ import annotations
 
