@@ -123,12 +123,12 @@ def test_auto_protocol_follows_the_ycb_root(monkeypatch: pytest.MonkeyPatch) -> 
     from grasp_type_bench.bench.cli import resolve_protocol_name
     from grasp_type_bench.paths import ENV_YCB
 
+    ycb = os.environ.get(ENV_YCB, "")
     assert resolve_protocol_name("smoke") == ("smoke", "as requested")
     monkeypatch.delenv(ENV_YCB, raising=False)
     name, why = resolve_protocol_name("auto")
     assert name == "paper-builtin" and f"set {ENV_YCB} to the YCB data root" in why
-    ycb = Path(__file__).resolve().parents[3] / "shared" / "assets" / "ycb"
-    if not ycb.is_dir():
-        pytest.skip(f"no YCB data root at {ycb}")
-    monkeypatch.setenv(ENV_YCB, str(ycb))
+    if not ycb or not Path(ycb).is_dir():
+        pytest.skip(f"{ENV_YCB} does not name a YCB data root")
+    monkeypatch.setenv(ENV_YCB, ycb)
     assert resolve_protocol_name("auto")[0] == "paper"
