@@ -37,7 +37,7 @@ def parse_json_object(text: str | None, option: str) -> dict[str, Any] | None:
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{option} is not valid JSON: {exc} (got {text!r})") from None
     if not isinstance(value, dict):
-        raise ConfigError(f"{option} must be a JSON object {{...}}, got {text!r}")
+        raise ConfigError(f"{option} must be a JSON object, got {text!r}")
     return value
 
 

@@ -169,10 +169,6 @@ def _train(args: argparse.Namespace) -> int:
             f"--data {args.data!r} does not exist: give a dataset .npz file or a collection "
             "directory (`grasp-type-bench collect --out DIR`)"
         )
-    if not Path(args.out).parent.is_dir():
-        raise ConfigError(
-            f"--out {args.out!r}: directory {str(Path(args.out).parent)!r} does not exist"
-        )
     if args.k < 1:
         raise ConfigError(f"--k must be >= 1 (successes per grasp type), got {args.k}")
 
