@@ -267,7 +267,7 @@ def _complete(field: str, value: Mapping[str, Any] | None) -> dict[str, Any]:
     # the sim stage's config classes (imported here, when the registered protocols are built)
     from grasp_type_bench.configs import coerce_config
     from grasp_type_bench.sim.camera_config import CameraConfig
-    from grasp_type_bench.sim.executor import TrialConfig
+    from grasp_type_bench.sim.trial_config import TrialConfig
 
     cls = TrialConfig if field == "trial" else CameraConfig
     if value is not None and not isinstance(value, Mapping):
