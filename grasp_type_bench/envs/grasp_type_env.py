@@ -163,7 +163,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             ``privileged = True`` and marks their rows as a ceiling.
 
     Version history: v0 (2026-12): first release. ``render_mode="rgb_array"`` renders from the
-    free view camera and records trials since 2026-12-17 (before: the depth camera's viewpoint,
+    free view camera and records trials since 2026-12-16 (before: the depth camera's viewpoint,
     end states only; ``render_camera="depth_camera"`` keeps that view). Observations and
     outcomes did not change. Before the first tagged release its default
     physics protocol moved from ``"v0"`` (2 ms step) to ``"v1"`` (4 ms step; 2026-12-13); every
