@@ -58,6 +58,15 @@ class PhysicsProtocol:
         object_solimp: Contact impedance for object contacts.
         object_priority: Geom priority of object geoms (so their contact parameters win).
         hand_friction: Sliding friction of the hand's geoms (paper simulation: mu = 1.0).
+        tip_contact: Contact parameters of the fingertip spheres, as a dict with any of
+            ``condim``, ``friction`` (sliding, torsional, rolling), ``solref``, ``solimp``;
+            given, the tips win over the object's parameters (geom priority above
+            ``object_priority``), so tip-object contacts use them (the real hand's soft
+            silicone tips). None: the tips are like every other hand geom.
+        table_solref: Contact time constant and damping ratio of the table top [s, -], set with
+            the object's priority so that it governs the hand-table contacts too; None keeps
+            MuJoCo's default (0.02 s), under which the light finger links sink centimetres into
+            the table at the force their servos push with.
         floating_weld_solref: Time constant and damping ratio of the floating hand's weld to
             its mocap body [s, -].
         floating_weld_anchor: Point of the floating hand's base (its frame) [m] that the weld
@@ -80,6 +89,10 @@ class PhysicsProtocol:
     object_solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     object_priority: int = 1
     hand_friction: float = 1.0
+    tip_contact: dict[str, Any] | None = dataclasses.field(
+        default_factory=lambda: {"condim": 4, "friction": [1.5, 0.02, 0.0001]}
+    )
+    table_solref: tuple[float, float] | None = (0.008, 1.0)
     floating_weld_solref: tuple[float, float] = (0.01, 1.0)
     floating_weld_anchor: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
@@ -111,6 +124,42 @@ class PhysicsProtocol:
             "floating_weld_anchor",
         ):
             object.__setattr__(self, field, tuple(float(v) for v in getattr(self, field)))
+        self._check_tip_contact()
+        if self.table_solref is not None:
+            object.__setattr__(self, "table_solref", tuple(float(v) for v in self.table_solref))
+
+    def _check_tip_contact(self) -> None:
+        if self.tip_contact is None:
+            return
+        tip = dict(self.tip_contact)
+        valid = {"condim", "friction", "solref", "solimp"}
+        unknown = sorted(set(tip) - valid)
+        if unknown:
+            raise ConfigError(f"tip_contact keys {unknown} unknown; valid: {sorted(valid)}")
+        if "condim" in tip and tip["condim"] not in (1, 3, 4, 6):
+            raise ConfigError(f"tip_contact condim must be 1, 3, 4 or 6, got {tip['condim']!r}")
+        for key, size in (("friction", 3), ("solref", 2), ("solimp", 5)):
+            if key in tip:
+                values = [float(v) for v in tip[key]]
+                if len(values) != size:
+                    raise ConfigError(f"tip_contact {key} needs {size} numbers, got {tip[key]!r}")
+                tip[key] = values
+        object.__setattr__(self, "tip_contact", tip)
+
+    def apply_table_contacts(self, geom: mujoco.MjsGeom) -> None:
+        """Contact parameters of the table top (no change when ``table_solref`` is None)."""
+        if self.table_solref is None:
+            return
+        geom.priority = self.object_priority
+        geom.solref = list(self.table_solref)
+
+    def apply_tip_contacts(self, geom: mujoco.MjsGeom) -> None:
+        """Contact parameters of one fingertip geom (no change when ``tip_contact`` is None)."""
+        if self.tip_contact is None:
+            return
+        geom.priority = self.object_priority + 1
+        for key, value in self.tip_contact.items():
+            setattr(geom, key, value)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form (tuples become lists)."""
@@ -146,7 +195,13 @@ class PhysicsProtocol:
 DEFAULT_PHYSICS = PhysicsProtocol()
 
 #: Named protocols, as ``physics="v0"`` etc. accepts them.
-_V1 = PhysicsProtocol(name="v1", timestep=0.004, floating_weld_anchor=(0.0, 1.0, 0.0))
+_V1 = PhysicsProtocol(
+    name="v1",
+    timestep=0.004,
+    floating_weld_anchor=(0.0, 1.0, 0.0),
+    tip_contact=None,
+    table_solref=None,
+)
 PHYSICS_PROTOCOLS: dict[str, PhysicsProtocol] = {
     "v0": dataclasses.replace(_V1, name="v0", timestep=0.002, object_solref=(0.004, 1.0)),
     "v1": _V1,

@@ -82,6 +82,8 @@ def _add_hand(spec: mujoco.MjSpec, parent: mujoco.MjsBody, physics: PhysicsProto
         body.gravcomp = 1.0  # the Allegro's own controller compensates gravity
         for geom in body.geoms:
             geom.friction = [physics.hand_friction, *list(geom.friction)[1:]]
+    for name in C.FINGERTIP_GEOMS:
+        physics.apply_tip_contacts(spec.geom(name))
     spec.add_exclude(bodyname1=C.HAND_ROOT_BODY, bodyname2=C.PALM_BODY)
 
 
@@ -153,6 +155,7 @@ def compose_scene(
         C.TABLE_SIZE[1] / 2.0,
         C.TABLE_TOP_Z / 2.0,
     ]
+    physics.apply_table_contacts(spec.geom(C.TABLE_GEOM))
     _add_camera(spec, camera or CameraConfig())
     if arm:
         _add_arm(spec, physics)
