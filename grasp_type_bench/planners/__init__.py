@@ -18,6 +18,7 @@ from grasp_type_bench._lazy import lazy_exports
 
 if TYPE_CHECKING:
     from grasp_type_bench.planners.base import GraspPlan, Planner, resolve_grasp_type
+    from grasp_type_bench.planners.contract import ContractCheck, ContractReport, check_planner
     from grasp_type_bench.planners.errors import (
         DuplicatePlannerError,
         InvalidPlanError,
@@ -32,6 +33,7 @@ if TYPE_CHECKING:
         PlannerInfo,
         PlannerRegistry,
         available_planners,
+        check_planner_kwargs,
         make_planner,
         register_planner,
     )
@@ -40,6 +42,9 @@ _EXPORTS: dict[str, str] = {
     "GraspPlan": "base",
     "Planner": "base",
     "resolve_grasp_type": "base",
+    "ContractCheck": "contract",
+    "ContractReport": "contract",
+    "check_planner": "contract",
     "DuplicatePlannerError": "errors",
     "InvalidPlanError": "errors",
     "PlannerLoadError": "errors",
@@ -51,12 +56,15 @@ _EXPORTS: dict[str, str] = {
     "PlannerInfo": "registry",
     "PlannerRegistry": "registry",
     "available_planners": "registry",
+    "check_planner_kwargs": "registry",
     "make_planner": "registry",
     "register_planner": "registry",
 }
 
 __all__ = [
     "ENTRY_POINT_GROUP",
+    "ContractCheck",
+    "ContractReport",
     "DuplicatePlannerError",
     "GraspPlan",
     "HeuristicConfig",
@@ -69,6 +77,8 @@ __all__ = [
     "UnknownPlannerError",
     "UnsupportedGraspTypeError",
     "available_planners",
+    "check_planner",
+    "check_planner_kwargs",
     "make_planner",
     "register_planner",
     "resolve_grasp_type",
