@@ -66,17 +66,33 @@ class ContractReport:
         return out
 
 
+#: Ground truth of the check's own observations (by ``id`` of the observation dict), handed to
+#: privileged planners only, as the benchmark does.
+_PRIVILEGED: dict[int, Any] = {}
+
+
 def _observations(objects: Sequence[tuple[str, int]]) -> list[tuple[str, dict[str, np.ndarray]]]:
     import gymnasium as gym
 
-    env = gym.make("GraspType-v0", object_ids=[o for o, _ in objects])
-    try:
-        return [
-            (f"{oid} seed {seed}", env.reset(seed=seed, options={"object": oid})[0])
-            for oid, seed in objects
-        ]
-    finally:
-        env.close()
+    env = gym.make("GraspType-v0", object_ids=[o for o, _ in objects], privileged=True)
+    out = []
+    for oid, seed in objects:
+        obs, info = env.reset(seed=seed, options={"object": oid})
+        _PRIVILEGED[id(obs)] = info["privileged"]
+        out.append((f"{oid} seed {seed}", obs))
+    return out  # the env stays open: a privileged planner simulates in its scene
+
+
+def _call(planner: Any, obs: Mapping[str, np.ndarray], gtype: Any) -> Any:
+    """``planner.plan(obs, gtype)``, with the ground truth for a privileged planner."""
+    if getattr(planner, "privileged", False) is True:
+        if id(obs) not in _PRIVILEGED:
+            raise AssertionError(
+                "a privileged planner needs the trial's ground truth: check it on the default "
+                "observations (rendered with privileged=True)"
+            )
+        return planner.plan(obs, gtype, privileged=_PRIVILEGED[id(obs)])
+    return planner.plan(obs, gtype)
 
 
 class _Checker:
@@ -127,7 +143,7 @@ def _plan_of(planner: Any, obs: Mapping[str, np.ndarray], gtype: GraspType | Non
     from grasp_type_bench.envs.actions import parse_action
     from grasp_type_bench.planners.base import GraspPlan
 
-    plan = planner.plan(obs, gtype)
+    plan = _call(planner, obs, gtype)
     assert isinstance(plan, GraspPlan), f"plan() returned a {type(plan).__name__}, not a GraspPlan"
     parse_action(plan.to_action())  # the env accepts it (raises InvalidActionError otherwise)
     json.dumps(dict(plan.diagnostics))
@@ -213,14 +229,14 @@ def check_planner(
         def deterministic() -> str:
             for gtype in types:
                 first.reset(seed)
-                a = first.plan(obs, gtype)
+                a = _call(first, obs, gtype)
                 first.reset(seed)
-                assert _same(a, first.plan(obs, gtype)), (
+                assert _same(a, _call(first, obs, gtype)), (
                     f"reset({seed}) does not replay the {gtype.label} plan"
                 )
                 if len(instances) > 1:
                     instances[1].reset(seed)
-                    assert _same(a, instances[1].plan(obs, gtype)), (
+                    assert _same(a, _call(instances[1], obs, gtype)), (
                         f"two planners reset with seed {seed} plan different {gtype.label} grasps"
                     )
             return f"on {label}"
@@ -230,7 +246,7 @@ def check_planner(
 
             def unsupported(gtype: GraspType = gtype) -> None:
                 try:
-                    first.plan(obs, gtype)
+                    _call(first, obs, gtype)
                 except UnsupportedGraspTypeError as exc:
                     assert gtype.label in str(exc), f"the message does not name the type: {exc}"
                     return
@@ -243,7 +259,7 @@ def check_planner(
 
         def unknown() -> None:
             try:
-                first.plan(obs, "pinch")
+                _call(first, obs, "pinch")
             except ConfigError:
                 return
             except GraspTypeBenchError as exc:

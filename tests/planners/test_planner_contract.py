@@ -23,7 +23,18 @@ from grasp_type_bench.planners import (
 from grasp_type_bench.sim.constants import PRESHAPE_LIMITS
 
 INFOS = available_planners()
-NAMES = [info.name for info in INFOS]
+
+
+#: Planners that plan from the observation alone (privileged ones, which also need the trial's
+#: ground truth, are checked in test_oracle.py and by check_planner on rendered observations).
+def _privileged(name: str) -> bool:
+    try:
+        return getattr(make_planner(name), "privileged", False) is True
+    except AssetNotFoundError:
+        return False  # not constructible with its defaults: build() skips its checks
+
+
+NAMES = [info.name for info in INFOS if not _privileged(info.name)]
 
 
 def build(name: str):

@@ -32,7 +32,7 @@ def env(ycb_root):
     env.close()
 
 
-@pytest.mark.parametrize("name", [i.name for i in available_planners()])
+@pytest.mark.parametrize("name", [i.name for i in available_planners() if i.name != "oracle"])
 def test_every_planner_gives_a_valid_action_on_a_real_observation(env, name: str) -> None:
     try:
         planner = make_planner(name)
