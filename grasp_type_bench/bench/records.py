@@ -47,6 +47,7 @@ FAILURE_REASONS: tuple[str, ...] = (
     "sim_unstable",
     "planning_failed",
     "segmentation_failed",
+    "no_feasible_plan",
 )
 
 GRASP_TYPE_LABELS: tuple[str, ...] = tuple(t.label for t in GraspType)

@@ -24,6 +24,7 @@ from grasp_type_bench.bench.records import RECORD_SCHEMA_VERSION, collect_proven
 from grasp_type_bench.envs.grasp_type_env import GraspTypeEnv
 from grasp_type_bench.errors import GraspTypeBenchError, InvalidActionError, SegmentationError
 from grasp_type_bench.grasp_types import parse_grasp_type
+from grasp_type_bench.planners.errors import NoFeasiblePlanError
 
 __all__ = ["run_trial", "run_trial_in"]
 
@@ -95,12 +96,17 @@ def _protocol(task: Mapping[str, Any]) -> BenchmarkProtocol:
 def _check_planner_env(
     planner: Any, protocol: BenchmarkProtocol, protocol_hash: str | None = None
 ) -> None:
-    """Call the planner's optional ``check_env_protocol`` hook, once per planner and protocol."""
-    check = getattr(planner, "check_env_protocol", None)
+    """Call the planner's optional hooks ``bind_env`` (the env it plans for: arm, trial,
+    physics) and ``check_env_protocol``, once per planner and protocol."""
     key = (id(planner), protocol_hash or protocol.hash())
-    if callable(check) and key not in _CHECKED:
-        check(env_execution_protocol(protocol))
-        _CHECKED.add(key)
+    if key in _CHECKED:
+        return
+    execution = env_execution_protocol(protocol)
+    for hook in ("bind_env", "check_env_protocol"):
+        fn = getattr(planner, hook, None)
+        if callable(fn):
+            fn(execution)
+    _CHECKED.add(key)
 
 
 def _get_planner(name: str, kwargs: Mapping[str, Any]) -> Any:
@@ -191,6 +197,12 @@ def run_trial_in(env: gym.Env | None, task: Mapping[str, Any]) -> dict[str, Any]
             plan = planner.plan(obs, grasp_type=requested)
     except SegmentationError as exc:
         record.update(failure_reason="segmentation_failed", diagnostics={"error": str(exc)})
+        plan = None
+    except NoFeasiblePlanError as exc:
+        record.update(
+            failure_reason="no_feasible_plan",
+            diagnostics={"error": str(exc), "verdicts": dict(exc.verdicts)},
+        )
         plan = None
     except GraspTypeBenchError as exc:
         record.update(failure_reason="planning_failed", diagnostics={"error": str(exc)})

@@ -7,6 +7,7 @@ from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
 __all__ = [
     "DuplicatePlannerError",
     "InvalidPlanError",
+    "NoFeasiblePlanError",
     "PlannerInputError",
     "PlannerLoadError",
     "UnknownPlannerError",
@@ -42,3 +43,17 @@ class InvalidPlanError(GraspTypeBenchError, ValueError):
 
 class PlannerInputError(GraspTypeBenchError, ValueError):
     """A planner was not given what it needs to plan (e.g. the oracle without privileged state)."""
+
+
+class NoFeasiblePlanError(GraspTypeBenchError, RuntimeError):
+    """A planner found no candidate its feasibility check accepts (unreachable or colliding).
+
+    The benchmark records the trial as ``no_feasible_plan``, the planner's own outcome.
+
+    Attributes:
+        verdicts: Count of each check verdict among the candidates tried.
+    """
+
+    def __init__(self, message: str, verdicts: dict[str, int] | None = None) -> None:
+        super().__init__(message)
+        self.verdicts = dict(verdicts or {})

@@ -19,6 +19,8 @@ import numpy as np
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.planners.base import GraspPlan, resolve_grasp_type
+from grasp_type_bench.planners.errors import NoFeasiblePlanError
+from grasp_type_bench.planners.face_grasps import FacePlacement, place_on_face
 from grasp_type_bench.planners.faces import (
     BoxFace,
     candidate_faces,
@@ -27,6 +29,7 @@ from grasp_type_bench.planners.faces import (
 )
 from grasp_type_bench.planners.heuristic_config import HeuristicConfig, preshape_sampling_ranges
 from grasp_type_bench.planners.registry import register_planner
+from grasp_type_bench.sim.poses import quat_to_matrix
 
 if TYPE_CHECKING:
     # perception (and scipy) load when a planner is built, not when the registry lists it
@@ -64,6 +67,31 @@ def _height_above_table(box: OrientedBox, table_plane: np.ndarray) -> float | No
     top_z = float(box.center[2] + 0.5 * np.abs(box.rotation[2]) @ box.extents)
     table_z = -(a * box.center[0] + b * box.center[1] + d) / c
     return top_z - table_z
+
+
+#: Extra standoffs tried, in order, until the hand clears the perceived box [m].
+STANDOFF_STEPS: tuple[float, ...] = (0.0, 0.01, 0.02, 0.03, 0.045, 0.06)
+
+
+def _with_pose(
+    plan: GraspPlan, pose: np.ndarray, extra: Mapping[str, Any] | None = None
+) -> GraspPlan:
+    return GraspPlan(
+        grasp_type=plan.grasp_type,
+        palm_pose=pose,
+        preshape=plan.preshape,
+        score=plan.score,
+        planning_time_s=plan.planning_time_s,
+        diagnostics={**plan.diagnostics, **dict(extra or {})},
+    )
+
+
+def _table_height(table_plane: np.ndarray, xy: np.ndarray) -> float:
+    """Height of the table plane under ``xy`` [m]."""
+    a, b, c, d = (float(v) for v in table_plane)
+    if abs(c) < 1e-9:
+        return float(xy[2])
+    return -(a * float(xy[0]) + b * float(xy[1]) + d) / c
 
 
 def _keep_above_table(
@@ -111,6 +139,9 @@ class HeuristicPlanner:
         except TypeError as exc:
             raise ConfigError(f"heuristic planner: invalid perception options: {exc}") from None
         self._rng = np.random.default_rng(seed)
+        self._checker: Any = None
+        self._binding: tuple[bool, str] | None = None
+        self._execution: dict[str, Any] = {}
 
     @classmethod
     def validate_kwargs(cls, **options: Any) -> None:
@@ -212,9 +243,11 @@ class HeuristicPlanner:
         self, features: Features, camera_position: np.ndarray, gtype: GraspType, start: float
     ) -> GraspPlan:
         box, faces = self._faces(features, camera_position)
-        cam = np.asarray(camera_position, dtype=np.float64)
-        face = min(faces, key=lambda f: float(np.linalg.norm(f.center - cam)))
-        return self._grasp(features, box, faces, face, gtype, self.config.plan_noise, start)
+        if self.config.rule == "paper":
+            cam = np.asarray(camera_position, dtype=np.float64)
+            face = min(faces, key=lambda f: float(np.linalg.norm(f.center - cam)))
+            return self._grasp(features, box, faces, face, gtype, self.config.plan_noise, start)
+        return self._first_feasible(features, box, faces, gtype, start)
 
     def _samples(
         self,
@@ -225,12 +258,130 @@ class HeuristicPlanner:
         start: float,
     ) -> list[GraspPlan]:
         box, faces = self._faces(features, camera_position)
-        plans = []
-        for _ in range(n):
+        plans: list[GraspPlan] = []
+        tries = 0
+        while len(plans) < n:
             face = faces[int(self._rng.integers(len(faces)))]
-            plans.append(self._grasp(features, box, faces, face, gtype, True, start))
+            plan = self._grasp(features, box, faces, face, gtype, True, start)
             start = time.perf_counter()  # the first plan also carries the perception time
+            tries += 1
+            if self.config.rule == "paper":
+                plans.append(plan)
+                continue
+            plan = self._clear(plan, box)
+            if self._check(plan, box).ok:
+                plans.append(plan)
+            elif tries >= n * self.config.max_checks:
+                break  # the caller gets fewer plans: this view has (almost) no feasible grasp
         return plans
+
+    # -- the feasible rule ------------------------------------------------------------------
+    def bind_env(self, execution: Mapping[str, Any]) -> None:
+        """Plan for the env that will execute the plans (its arm, trial and physics settings):
+        the feasibility check builds the robot's planning scene from them.
+
+        Args:
+            execution: The env's execution protocol (``env_id``, ``arm``, ``physics``,
+                ``trial``, ...), as :func:`grasp_type_bench.bench.trial.env_execution_protocol`
+                gives it; the benchmark passes it before the first plan.
+        """
+        key = (bool(execution.get("arm", True)), repr(execution.get("trial")))
+        if self._checker is None or self._binding != key:
+            self._binding = key
+            self._checker = None
+            self._execution = dict(execution)
+
+    def _check(self, plan: GraspPlan, box: OrientedBox, hand_only: bool = False) -> Any:
+        if self._checker is None:
+            from grasp_type_bench.planners.scene_check import PerceivedSceneChecker
+
+            ex = self._execution
+            self._checker = PerceivedSceneChecker(
+                arm=bool(ex.get("arm", True)),
+                trial=ex.get("trial"),
+                physics=ex.get("physics"),
+                object_clearance=self.config.object_clearance,
+                table_clearance=self.config.palm_table_clearance,
+            )
+        return self._checker.check(plan.palm_pose, plan.preshape, box, hand_only)
+
+    def _clear(self, plan: GraspPlan, box: OrientedBox) -> GraspPlan:
+        """The plan moved back along its approach axis by the smallest of
+        ``STANDOFF_STEPS`` with which the hand in its preshape clears the box and the table at
+        the grasp pose (the standoff the hand's own geometry needs); the plan itself when none
+        does."""
+        self._check(plan, box, hand_only=True)  # builds the checker
+        approach = quat_to_matrix(plan.palm_pose[3:])[:, 0]
+        cfg = self.config
+        for extra in STANDOFF_STEPS:
+            pose = plan.palm_pose.copy()
+            pose[:3] -= extra * approach
+            d_obj, d_table = self._checker.clearance(pose, plan.preshape, box)
+            if d_obj >= cfg.object_clearance and d_table >= cfg.palm_table_clearance:
+                return _with_pose(plan, pose, {"extra_standoff": extra}) if extra else plan
+        return plan
+
+    def _ordered(self, box: OrientedBox, faces: list[BoxFace]) -> list[BoxFace]:
+        """Reach-aware face order: the top, then the sides by how much they face the robot."""
+        robot = np.asarray(self.config.robot_position)
+        to_robot = robot - np.asarray(box.center)
+        to_robot[2] = 0.0
+        to_robot /= max(float(np.linalg.norm(to_robot)), 1e-9)
+        sides = sorted(
+            (f for f in faces if not f.is_top), key=lambda f: -float(f.normal @ to_robot)
+        )
+        return [f for f in faces if f.is_top] + sides
+
+    def _first_feasible(
+        self,
+        features: Features,
+        box: OrientedBox,
+        faces: list[BoxFace],
+        gtype: GraspType,
+        start: float,
+    ) -> GraspPlan:
+        verdicts: dict[str, int] = {}
+        arm_checks = 0
+        for k, (face, variant) in enumerate(self._variants(box, faces)):
+            if k >= self.config.max_checks or arm_checks >= self.config.max_arm_checks:
+                break
+            noise = self.config.plan_noise
+            plan = self._clear(
+                self._grasp(features, box, faces, face, gtype, noise, start, variant), box
+            )
+            verdict = self._check(plan, box, hand_only=True)
+            if verdict.ok:
+                arm_checks += 1
+                verdict = self._check(plan, box)
+            verdicts[verdict.reason] = verdicts.get(verdict.reason, 0) + 1
+            if verdict.ok:
+                diagnostics = {**plan.diagnostics, "checked": k + 1, "verdicts": verdicts}
+                return GraspPlan(
+                    grasp_type=plan.grasp_type,
+                    palm_pose=plan.palm_pose,
+                    preshape=plan.preshape,
+                    planning_time_s=time.perf_counter() - start,
+                    diagnostics=diagnostics,
+                )
+        raise NoFeasiblePlanError(
+            f"heuristic planner: no feasible {gtype.label} grasp among {sum(verdicts.values())} "
+            f"candidates on faces {[f.name for f in faces]} ({verdicts})",
+            verdicts,
+        )
+
+    def _variants(
+        self, box: OrientedBox, faces: list[BoxFace]
+    ) -> list[tuple[BoxFace, dict[str, float]]]:
+        """Candidates in the order they are tried: per face (reach-aware order), the paper's
+        palm orientation, then turned about the approach axis, at a few heights (side faces)."""
+        out = []
+        for face in self._ordered(box, faces):
+            if face.is_top:
+                out += [(face, {"turn": t, "dz": 0.0}) for t in (0.0, 90.0, -90.0, 180.0)]
+            else:
+                out += [(face, {"turn": 0.0, "dz": dz}) for dz in (0.0, 0.03, -0.03, 0.06)]
+                out += [(face, {"turn": 180.0, "dz": dz}) for dz in (0.0, 0.03)]
+        return out
 
     def _type(self, grasp_type: object | None) -> GraspType:
         gtype = resolve_grasp_type(self.name, self.supported_types, grasp_type)
@@ -262,26 +413,48 @@ class HeuristicPlanner:
         gtype: GraspType,
         noise: bool,
         start: float,
+        variant: Mapping[str, float] | None = None,
     ) -> GraspPlan:
         from scipy.spatial.transform import Rotation
 
         cfg = self.config
-        standoff = cfg.standoff(gtype)
-        position = face_anchor(face, features.points) + standoff * face.normal
+        variant = variant or {"turn": 0.0, "dz": 0.0}
         rotation = palm_rotation(face)
+        if variant["turn"]:
+            turn = Rotation.from_rotvec(np.radians(variant["turn"]) * rotation[:, 0])
+            rotation = turn.as_matrix() @ rotation
         low, high = self._ranges[:, 0], self._ranges[:, 1]
+        # Fixed draw order (position, orientation, preshape): same seed, same plan.
+        jitter = self._rng.normal(0.0, cfg.position_sigma(gtype), 3) if noise else np.zeros(3)
         if noise:
-            # Fixed draw order (position, orientation, preshape): same seed, same plan.
-            position = position + self._rng.normal(0.0, cfg.position_sigma(gtype), 3)
             tilt = Rotation.from_rotvec(self._rng.normal(0.0, cfg.orientation_sigma, 3))
             rotation = tilt.as_matrix() @ rotation
             preshape = self._rng.uniform(low, high)
         else:
             preshape = 0.5 * (low + high)
+        standoff = cfg.standoff(gtype)
         raised = 0.0
-        if not face.is_top and cfg.table_clearance > 0.0:  # after the noise: a hard floor
-            lifted = _keep_above_table(position, features.table_plane, cfg.table_clearance)
-            raised, position = float(lifted[2] - position[2]), lifted
+        if cfg.rule == "paper":
+            position = face_anchor(face, features.points) + standoff * face.normal + jitter
+            if not face.is_top and cfg.table_clearance > 0.0:  # after the noise: a hard floor
+                lifted = _keep_above_table(position, features.table_plane, cfg.table_clearance)
+                raised, position = float(lifted[2] - position[2]), lifted
+        else:
+            table_z = _table_height(features.table_plane, box.center)
+            top_z = float(box.center[2] + 0.5 * np.abs(box.rotation[2]) @ box.extents)
+            rule = FacePlacement(
+                power_standoff=cfg.wrap_standoff,
+                finger_offset=cfg.finger_offset,
+                pinch_depth=cfg.pinch_depth,
+                side_min_height=cfg.table_clearance,
+            )
+            height = face.center[2] + variant["dz"]
+            position = (
+                place_on_face(
+                    face, box.center, top_z, table_z, rotation, preshape, gtype, rule, height
+                )
+                + jitter
+            )
         quat = Rotation.from_matrix(rotation).as_quat(scalar_first=True)
         quat = quat if quat[0] >= 0 else -quat  # one representative of q ~ -q
         return GraspPlan(
@@ -292,6 +465,8 @@ class HeuristicPlanner:
             planning_time_s=time.perf_counter() - start,
             diagnostics={
                 "face": face.name,
+                "rule": cfg.rule,
+                "variant": dict(variant),
                 "face_normal": face.normal.tolist(),
                 "standoff": standoff,
                 "raised_for_table_clearance": raised,

@@ -12,8 +12,10 @@ from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.sim.constants import PRESHAPE_PLANNING_LIMITS
 
-__all__ = ["BOX_FITS", "HeuristicConfig", "preshape_sampling_ranges"]
+__all__ = ["BOX_FITS", "RULES", "HeuristicConfig", "preshape_sampling_ranges"]
 
+#: Values of :attr:`HeuristicConfig.rule`.
+RULES: tuple[str, ...] = ("feasible", "paper")
 #: Values of :attr:`HeuristicConfig.box_fit`.
 BOX_FITS: tuple[str, ...] = ("perception", "upright")
 
@@ -63,6 +65,22 @@ class HeuristicConfig:
             paper's heuristic grasps are precision grasps).
         perception: Keyword arguments of ``PerceptionConfig`` (JSON-serialisable), or None for
             the defaults.
+        rule: ``"feasible"`` (default): the palm placed from the hand's geometry
+            (:mod:`~grasp_type_bench.planners.face_grasps`), the faces tried in a reach-aware
+            order and every candidate checked against the perceived scene before it is returned
+            (:class:`~grasp_type_bench.planners.scene_check.PerceivedSceneChecker`), as the
+            paper's robot did with MoveIt. ``"paper"``: the paper's literal rule (face closest to
+            the camera, fixed standoffs, no check).
+        wrap_standoff: Palm-to-face distance of power grasps under the feasible rule [m].
+        finger_offset: Palm centre behind the box's centre line along the fingers, power
+            grasps under the feasible rule [m].
+        pinch_depth: Pinch point below the box top for precision top grasps under the feasible
+            rule [m] (at most half the box height).
+        max_checks: Candidates checked per plan before giving up (``NoFeasiblePlanError``).
+        max_arm_checks: Of those, how many may reach the arm's check (its IK dominates the
+            planning time; the hand's own check comes first and costs about a millisecond).
+        object_clearance: Smallest hand-box distance at the grasp pose [m] (feasible rule).
+        palm_table_clearance: Smallest palm-table distance at the grasp pose [m].
     """
 
     precision_standoff: float = 0.06
@@ -79,6 +97,14 @@ class HeuristicConfig:
     plan_noise: bool = True
     default_type: str = "precision"
     perception: dict[str, Any] | None = None
+    rule: str = "feasible"
+    wrap_standoff: float = 0.015
+    finger_offset: float = 0.045
+    pinch_depth: float = 0.05
+    max_checks: int = 16
+    max_arm_checks: int = 3
+    object_clearance: float = 0.0
+    palm_table_clearance: float = 0.005
 
     def __post_init__(self) -> None:
         for name in (
@@ -89,8 +115,25 @@ class HeuristicConfig:
             "orientation_sigma",
             "small_object_height",
             "table_clearance",
+            "wrap_standoff",
+            "finger_offset",
+            "pinch_depth",
+            "object_clearance",
+            "palm_table_clearance",
         ):
             _non_negative(name, getattr(self, name))
+        if self.rule not in RULES:
+            raise ConfigError(
+                f"HeuristicConfig.rule must be one of {list(RULES)}, got {self.rule!r}"
+            )
+        if (
+            isinstance(self.max_checks, bool)
+            or not isinstance(self.max_checks, int)
+            or (self.max_checks < 1)
+        ):
+            raise ConfigError(
+                f"HeuristicConfig.max_checks must be a positive integer, got {self.max_checks!r}"
+            )
         if not (isinstance(self.facing_cos_min, (int, float)) and -1 < self.facing_cos_min < 1):
             raise ConfigError(
                 f"HeuristicConfig.facing_cos_min must be a number in (-1, 1), "

@@ -56,9 +56,9 @@ class PerceivedSceneChecker:
         physics: The env's physics protocol (name, dict or protocol; only the geometry matters).
         object_clearance: Smallest hand-box distance accepted at the grasp pose [m].
         table_clearance: Smallest palm-table distance accepted at the grasp pose [m].
-        coarse: Solve the IK of the path's ends only (pre-grasp, grasp, top of the lift) and
-            check the approach at its midpoint: about three times cheaper than the trial's full
-            waypoint path, which it nearly always predicts (``docs/planners.md``).
+        coarse: Solve the IK of the path's ends only (pre-grasp, grasp, top of the lift): about
+            three times cheaper than the trial's full waypoint path, which it nearly always
+            predicts (``docs/planners.md``).
     """
 
     def __init__(
@@ -71,26 +71,85 @@ class PerceivedSceneChecker:
         coarse: bool = True,
     ) -> None:
         from grasp_type_bench.configs import coerce_config
-        from grasp_type_bench.sim.scene import build_model
 
         config = coerce_config(TrialConfig, trial, "trial")
         if coarse:
-            config = dataclasses.replace(config, approach_waypoints=2, lift_waypoints=1)
+            config = dataclasses.replace(config, approach_waypoints=1, lift_waypoints=1)
         self.arm = bool(arm)
         self.config = config
-        self.model = build_model(_BoxStandIn(), arm=self.arm, physics=physics_protocol(physics))
-        self._data = mujoco.MjData(self.model)
-        self._executor = GraspExecutor(self.model, arm=self.arm, config=config)
-        self._checker = FeasibilityChecker(self._executor, object_clearance, table_clearance)
+        protocol = physics_protocol(dict(physics) if isinstance(physics, Mapping) else physics)
+        # the hand alone first (a collision is found in ~1 ms), then the arm (its IK dominates)
+        self._scenes = [_Scene(False, protocol, config, object_clearance, table_clearance)]
+        if self.arm:
+            self._scenes.append(_Scene(True, protocol, config, object_clearance, table_clearance))
+
+    def check(
+        self, palm_pose: np.ndarray, preshape: np.ndarray, box: Any, hand_only: bool = False
+    ) -> Feasibility:
+        """Verdict on one plan against a perceived box.
+
+        Args:
+            palm_pose: (7,) palm pose in the world [m, unit quaternion (w, x, y, z)].
+            preshape: (8,) preshape joints [rad].
+            box: The object's box: anything with ``center`` (3,), ``rotation`` (3, 3) and
+                ``extents`` (3,) [m] (perception's ``OrientedBox``).
+            hand_only: Check the hand alone (no reach, no arm collisions; about 1 ms).
+        """
+        verdict = Feasibility("feasible")
+        for scene in self._scenes[:1] if hand_only else self._scenes:
+            verdict = scene.check(palm_pose, preshape, box)
+            if not verdict.ok:
+                return verdict
+        return verdict
+
+    def clearance(
+        self, palm_pose: np.ndarray, preshape: np.ndarray, box: Any
+    ) -> tuple[float, float]:
+        """Hand-box and palm-table distances at the grasp pose alone [m] (the hand's scene;
+        capped at 5 cm): what a planner needs to search a standoff, in well under a
+        millisecond."""
+        scene = self._scenes[0]
+        scene.place_box(box)
+        out = scene.checker.clearance(scene.data, palm_pose, preshape)
+        assert out is not None  # the floating hand reaches every pose
+        return out
+
+
+class _Scene:
+    """One planning scene (floating hand or arm) with the box stand-in."""
+
+    def __init__(
+        self,
+        arm: bool,
+        physics: PhysicsProtocol,
+        config: TrialConfig,
+        object_clearance: float,
+        table_clearance: float,
+    ) -> None:
+        from grasp_type_bench.sim.scene import build_model
+
+        self.model = build_model(_BoxStandIn(), arm=arm, physics=physics)
+        self.data = mujoco.MjData(self.model)
+        self._executor = GraspExecutor(self.model, arm=arm, config=config)
+        self.checker = FeasibilityChecker(self._executor, object_clearance, table_clearance)
         self._geom = self.model.geom("perceived_box").id
         self._joint = self.model.joint(C.OBJECT_JOINT).qposadr[0]
+        self._placed: tuple[bytes, ...] | None = None
 
-    def _place_box(self, center: np.ndarray, rotation: np.ndarray, extents: np.ndarray) -> None:
-        half = np.maximum(0.5 * np.asarray(extents, dtype=np.float64), 1e-3)
+    def place_box(self, box: Any) -> None:
+        """Resize and move the stand-in to ``box`` (no work when it is already there)."""
+        center = np.asarray(box.center, dtype=np.float64)
+        rotation = np.asarray(box.rotation, dtype=np.float64)
+        extents = np.asarray(box.extents, dtype=np.float64)
+        key = (center.tobytes(), rotation.tobytes(), extents.tobytes())
+        if key == self._placed:
+            return
+        self._placed = key
+        half = np.maximum(0.5 * extents, 1e-3)
         self.model.geom_size[self._geom] = half
         self.model.geom_rbound[self._geom] = float(np.linalg.norm(half))
         self.model.geom_aabb[self._geom] = [0.0, 0.0, 0.0, *half]
-        data = self._data
+        data = self.data
         mujoco.mj_resetData(self.model, data)
         tf = np.eye(4)
         tf[:3, :3], tf[:3, 3] = rotation, center
@@ -99,17 +158,5 @@ class PerceivedSceneChecker:
         mujoco.mj_forward(self.model, data)
 
     def check(self, palm_pose: np.ndarray, preshape: np.ndarray, box: Any) -> Feasibility:
-        """Verdict on one plan against a perceived box.
-
-        Args:
-            palm_pose: (7,) palm pose in the world [m, unit quaternion (w, x, y, z)].
-            preshape: (8,) preshape joints [rad].
-            box: The object's box: anything with ``center`` (3,), ``rotation`` (3, 3) and
-                ``extents`` (3,) [m] (perception's ``OrientedBox``).
-        """
-        self._place_box(
-            np.asarray(box.center, dtype=np.float64),
-            np.asarray(box.rotation, dtype=np.float64),
-            np.asarray(box.extents, dtype=np.float64),
-        )
-        return self._checker.check(self._data, palm_pose, preshape)
+        self.place_box(box)
+        return self.checker.check(self.data, palm_pose, preshape)

@@ -126,11 +126,19 @@ class GraspExecutor:
                 return c
         return None
 
-    def place(self, data: mujoco.MjData, arm_target: np.ndarray, hand: np.ndarray) -> None:
-        """The robot at rest at a configuration, with the hand in its preshape (forward pass)."""
+    def place(
+        self, data: mujoco.MjData, arm_target: np.ndarray, hand: np.ndarray, static: bool = False
+    ) -> None:
+        """The robot at rest at a configuration, with the hand in its preshape: a forward pass,
+        or with ``static`` only kinematics and collision detection (what contact checks read;
+        several times cheaper)."""
         self.driver.teleport(data, arm_target)
         self.set_hand(data, hand, teleport=True)
-        mujoco.mj_forward(self.model, data)
+        if static:
+            mujoco.mj_kinematics(self.model, data)
+            mujoco.mj_collision(self.model, data)
+        else:
+            mujoco.mj_forward(self.model, data)
 
     def _collision_free(
         self, data: mujoco.MjData, hand: np.ndarray
@@ -143,7 +151,7 @@ class GraspExecutor:
 
         def free(arm_target: np.ndarray) -> bool:
             mujoco.mj_copyData(scratch, self.model, data)
-            self.place(scratch, arm_target, hand)
+            self.place(scratch, arm_target, hand, static=True)
             return self.approach_violation(scratch, self.config.backoff, placed=True) is None
 
         return free
@@ -274,6 +282,7 @@ class GraspExecutor:
         path: list[np.ndarray],
         targets: list[np.ndarray],
         hand: np.ndarray,
+        static: bool = False,
     ) -> tuple[list[np.ndarray], RobotContact | None]:
         """Place the robot at the pre-grasp as a collision-free motion planner would leave it;
         returns the (possibly re-chosen) arm targets and the contact that blocks it, if any.
@@ -283,8 +292,9 @@ class GraspExecutor:
             path: :meth:`palm_path` of the grasp.
             targets: The driver's targets of ``path``.
             hand: (16,) hand joint targets of the preshape (:meth:`hand_targets`).
+            static: As for :meth:`place` (a static check, not the trial).
         """
-        self.place(data, targets[0], hand)
+        self.place(data, targets[0], hand, static)
         hit = self.approach_violation(data, self.config.backoff, placed=True)
         if hit is not None and hit.part == "arm":
             # Only the arm is in the way: choose another arm configuration for the same palm
@@ -292,7 +302,7 @@ class GraspExecutor:
             others = self.driver.plan(path, accept=self._collision_free(data, hand))
             if others is not None:
                 targets = others
-                self.place(data, targets[0], hand)
+                self.place(data, targets[0], hand, static)
                 hit = self.approach_violation(data, self.config.backoff, placed=True)
         return targets, hit
 

@@ -95,9 +95,10 @@ class FeasibilityChecker:
 
     def _min_distance(
         self, data: mujoco.MjData, mine: np.ndarray, others: np.ndarray, cap: float
-    ) -> float:
-        """Smallest signed distance between the geoms ``mine`` and ``others`` (capped) [m]."""
-        best = cap
+    ) -> tuple[float, str]:
+        """Smallest signed distance between the geoms ``mine`` and ``others`` (capped) [m], and
+        the body of ``mine`` it is measured from (empty when nothing is nearer than the cap)."""
+        best, name = cap, ""
         pos, rbound = data.geom_xpos, self._model.geom_rbound
         for h in mine:
             for o in others:
@@ -105,8 +106,29 @@ class FeasibilityChecker:
                 gap = float(np.linalg.norm(pos[h] - pos[o])) - rbound[h] - rbound[o]
                 if gap >= best:
                     continue
-                best = min(best, float(mujoco.mj_geomDistance(self._model, data, h, o, best, None)))
-        return best
+                dist = float(mujoco.mj_geomDistance(self._model, data, h, o, best, None))
+                if dist < best:
+                    best, name = dist, self._model.body(self._model.geom_bodyid[h]).name
+        return best, name
+
+    def clearance(
+        self, start: mujoco.MjData, palm_pose: np.ndarray, preshape: np.ndarray
+    ) -> tuple[float, float] | None:
+        """Hand-object and (palm or hand)-table distances at the grasp pose alone [m] (capped at
+        5 cm), or None when the pose is unreachable: the cheap part of :meth:`check`, for a
+        planner searching a standoff."""
+        ex, data = self.executor, self._data
+        mujoco.mj_copyData(data, self._model, start)
+        targets = ex.driver.plan([np.asarray(palm_pose, dtype=np.float64)])
+        if targets is None:
+            return None
+        hand = ex.hand_targets(np.asarray(preshape, dtype=np.float64))
+        ex.place(data, targets[0], hand, static=True)
+        d_obj, _ = self._min_distance(data, self._hand, self._object, 0.05)
+        d_table, _ = self._min_distance(
+            data, self._palm if self._yield else self._hand, self._table, 0.05
+        )
+        return d_obj, d_table
 
     def check(
         self, start: mujoco.MjData, palm_pose: np.ndarray, preshape: np.ndarray
@@ -126,24 +148,28 @@ class FeasibilityChecker:
             return Feasibility("unreachable")
         hand = ex.hand_targets(np.asarray(preshape, dtype=np.float64))
         # the trial teleports the robot to the pre-grasp: no finger may be in the table there
-        targets, hit = ex.place_pregrasp(data, path, targets, hand)
+        targets, hit = ex.place_pregrasp(data, path, targets, hand, static=True)
         if hit is not None:
             return Feasibility("pregrasp_collision", hit.describe())
         n = cfg.approach_waypoints
         for k in range(1, n + 1):
-            ex.place(data, targets[k], hand)
+            ex.place(data, targets[k], hand, static=True)
             hit = ex.approach_violation(data, cfg.backoff * (1.0 - k / n))
             if hit is not None:
                 return Feasibility("approach_collision", hit.describe())
         cap = 0.05
-        d_obj = self._min_distance(data, self._hand, self._object, cap)
+        d_obj, near_obj = self._min_distance(data, self._hand, self._object, cap)
         near_table = self._palm if self._yield else self._hand
-        d_table = self._min_distance(data, near_table, self._table, cap)
+        d_table, near_tab = self._min_distance(data, near_table, self._table, cap)
         if d_obj < self.object_clearance or d_table < self.table_clearance:
-            which = "object" if d_obj < self.object_clearance else "table"
+            which, dist, body = (
+                ("object", d_obj, near_obj)
+                if d_obj < self.object_clearance
+                else ("table", d_table, near_tab)
+            )
             return Feasibility(
                 "grasp_clearance",
-                f"hand-{which} distance {1000 * min(d_obj, d_table):.1f} mm at the grasp pose",
+                f"{body}/{which} distance {1000 * dist:.1f} mm at the grasp pose",
                 d_obj,
                 d_table,
             )
