@@ -48,6 +48,7 @@ def _true_box_distance(point: np.ndarray, yaw: float = 0.0) -> float:
 def _noise_free_per_face(obs, gtype, **options) -> dict:
     """One plan per candidate face without pose noise (zero sigmas), keyed by face name."""
     planner = HeuristicPlanner(
+        rule="paper",
         seed=0,
         precision_position_sigma=0.0,
         power_position_sigma=0.0,
@@ -58,7 +59,7 @@ def _noise_free_per_face(obs, gtype, **options) -> dict:
 
 
 def test_plan_takes_the_face_closest_to_the_camera(upright_obs) -> None:
-    planner = HeuristicPlanner(plan_noise=False)
+    planner = HeuristicPlanner(rule="paper", plan_noise=False)
     plan = planner.plan(upright_obs, GraspType.PRECISION)
     box = planner.features(upright_obs).table_box.world_aligned()  # the default box_fit
     cam = upright_obs["camera_pose"][:3, 3]
@@ -86,7 +87,7 @@ def test_palm_sits_the_standoff_outside_every_face(upright_obs, box_fit, gtype, 
     # The literal paper rule: no table clearance (tested separately below).
     plans = _noise_free_per_face(upright_obs, gtype, box_fit=box_fit, table_clearance=0.0)
     assert set(plans) == {"top", "+x", "-x"}
-    box = HeuristicPlanner().features(upright_obs).box.world_aligned()
+    box = HeuristicPlanner(rule="paper").features(upright_obs).box.world_aligned()
     for name, plan in plans.items():
         assert plan.diagnostics["standoff"] == standoff
         normal = np.array(plan.diagnostics["face_normal"])
@@ -151,14 +152,17 @@ def test_side_palms_keep_the_table_clearance(box_observation) -> None:
 
 def test_thumb_rotation_option(upright_obs) -> None:
     hi = PRESHAPE_PLANNING_LIMITS[6, 1]
-    assert HeuristicPlanner(plan_noise=False).plan(upright_obs).preshape[6] == hi
-    assert HeuristicPlanner(plan_noise=False, thumb_j0=0.9).plan(upright_obs).preshape[6] == 0.9
+    assert HeuristicPlanner(rule="paper", plan_noise=False).plan(upright_obs).preshape[6] == hi
+    assert (
+        HeuristicPlanner(rule="paper", plan_noise=False, thumb_j0=0.9).plan(upright_obs).preshape[6]
+        == 0.9
+    )
     with pytest.raises(ConfigError, match=r"thumb_j0 must be None or a number in the thumb's"):
-        HeuristicPlanner(thumb_j0=3.0)
+        HeuristicPlanner(rule="paper", thumb_j0=3.0)
 
 
 def test_small_object_is_grasped_from_the_top_only(flat_obs) -> None:
-    planner = HeuristicPlanner(plan_noise=False, seed=0)
+    planner = HeuristicPlanner(rule="paper", plan_noise=False, seed=0)
     plan = planner.plan(flat_obs, GraspType.PRECISION)
     assert plan.diagnostics["candidate_faces"] == ["top"]
     rot = _rotation(plan)
@@ -169,7 +173,7 @@ def test_small_object_is_grasped_from_the_top_only(flat_obs) -> None:
 
 
 def test_sample_covers_every_candidate_face(upright_obs) -> None:
-    planner = HeuristicPlanner(seed=1)
+    planner = HeuristicPlanner(rule="paper", seed=1)
     plans = planner.sample(upright_obs, 60, GraspType.PRECISION)
     assert len(plans) == 60
     assert {p.diagnostics["face"] for p in plans} == {"top", "+x", "-x"}
@@ -179,7 +183,7 @@ def test_sample_covers_every_candidate_face(upright_obs) -> None:
 def test_position_noise_has_the_configured_spread(upright_obs) -> None:
     # No table clearance here: it is a floor under the noisy side-face palms.
     reference = _noise_free_per_face(upright_obs, GraspType.PRECISION, table_clearance=0.0)
-    planner = HeuristicPlanner(seed=2, orientation_sigma=0.0, table_clearance=0.0)
+    planner = HeuristicPlanner(rule="paper", seed=2, orientation_sigma=0.0, table_clearance=0.0)
     plans = planner.sample(upright_obs, 400, GraspType.PRECISION)
     offsets = np.array(
         [p.palm_pose[:3] - reference[p.diagnostics["face"]].palm_pose[:3] for p in plans]
@@ -199,7 +203,9 @@ def test_preshape_samples_stay_in_the_reduced_ranges(upright_obs) -> None:
     assert np.allclose(ranges[1], [lo[1], mid[1]])
     assert np.allclose(ranges[6], [hi[6], hi[6]])
     assert np.allclose(ranges[7], [mid[7] - span[7] / 4, mid[7] + span[7] / 4])
-    shapes = np.array([p.preshape for p in HeuristicPlanner(seed=3).sample(upright_obs, 100)])
+    shapes = np.array(
+        [p.preshape for p in HeuristicPlanner(rule="paper", seed=3).sample(upright_obs, 100)]
+    )
     assert np.all(shapes >= ranges[:, 0] - 1e-12) and np.all(shapes <= ranges[:, 1] + 1e-12)
     assert np.all(shapes[:, 6] == hi[6])  # thumb j0 at its upper bound
     assert np.all(shapes[:, [1, 3, 5]] <= mid[[1, 3, 5]])  # finger j1 at most mid
@@ -207,27 +213,27 @@ def test_preshape_samples_stay_in_the_reduced_ranges(upright_obs) -> None:
 
 
 def test_different_seeds_give_different_plans(upright_obs) -> None:
-    a = HeuristicPlanner(seed=10).plan(upright_obs)
-    b = HeuristicPlanner(seed=11).plan(upright_obs)
+    a = HeuristicPlanner(rule="paper", seed=10).plan(upright_obs)
+    b = HeuristicPlanner(rule="paper", seed=11).plan(upright_obs)
     assert not np.array_equal(a.palm_pose, b.palm_pose)
     assert a.grasp_type == GraspType.PRECISION  # the default type
 
 
 def test_make_planner_passes_options_through(upright_obs) -> None:
-    planner = make_planner("heuristic", power_standoff=0.045, plan_noise=False)
+    planner = make_planner("heuristic", rule="paper", power_standoff=0.045, plan_noise=False)
     assert planner.plan(upright_obs, "power").diagnostics["standoff"] == 0.045
 
 
 def test_perception_options_reach_perception(upright_obs) -> None:
-    planner = make_planner("heuristic", perception={"min_object_points": 10_000_000})
+    planner = make_planner("heuristic", rule="paper", perception={"min_object_points": 10_000_000})
     with pytest.raises(SegmentationError):
         planner.plan(upright_obs)
     with pytest.raises(ConfigError, match="invalid perception options"):
-        make_planner("heuristic", perception={"no_such_field": 1})
+        make_planner("heuristic", rule="paper", perception={"no_such_field": 1})
 
 
 def test_bad_inputs_have_clear_errors(upright_obs) -> None:
-    planner = HeuristicPlanner()
+    planner = HeuristicPlanner(rule="paper")
     with pytest.raises(ConfigError, match=r"n must be a positive integer, got 0"):
         planner.sample(upright_obs, 0)
     with pytest.raises(ConfigError, match=r"observation lacks \['camera_pose'\]"):

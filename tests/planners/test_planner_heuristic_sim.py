@@ -17,6 +17,7 @@ from grasp_type_bench.errors import AssetNotFoundError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.objects import object_set
 from grasp_type_bench.planners import available_planners, make_planner
+from grasp_type_bench.planners.errors import NoFeasiblePlanError
 from grasp_type_bench.sim.outcome import FailureReason
 
 pytestmark = [pytest.mark.ycb, pytest.mark.slow]
@@ -60,7 +61,11 @@ def test_heuristic_runs_on_the_paper_objects(env) -> None:
             for gtype in GraspType:
                 obs, _ = env.reset(seed=seed, options={"object": object_id})
                 planner.reset(seed)
-                plan = planner.plan(obs, gtype)
+                try:
+                    plan = planner.plan(obs, gtype)
+                except NoFeasiblePlanError:
+                    outcomes[gtype]["no_feasible_plan"] += 1
+                    continue
                 _, reward, terminated, _, info = env.step(plan.to_action())
                 assert terminated  # one step is one trial
                 assert info["planned_type"] == gtype.label

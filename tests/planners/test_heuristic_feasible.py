@@ -1,0 +1,84 @@
+"""The feasible heuristic and its perceived-scene check (ray-cast box observations, no env)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from grasp_type_bench.grasp_types import GraspType
+from grasp_type_bench.planners import HeuristicPlanner
+from grasp_type_bench.planners.errors import NoFeasiblePlanError
+from grasp_type_bench.planners.scene_check import PerceivedSceneChecker
+from grasp_type_bench.sim.constants import TABLE_TOP_Z
+from grasp_type_bench.sim.scripted import palm_quat
+
+BOX = ((0.65, 0.0), (0.07, 0.09, 0.18))  # a bottle-sized box in the middle of the test region
+
+
+@pytest.fixture(scope="module")
+def checker() -> PerceivedSceneChecker:
+    return PerceivedSceneChecker(arm=True)
+
+
+@pytest.fixture(scope="module")
+def bottle(box_observation) -> dict:
+    return box_observation(*BOX)
+
+
+def _box(planner: HeuristicPlanner, obs: dict):
+    return planner.features(obs).table_box
+
+
+def test_the_check_refuses_table_reach_and_thumb_and_accepts_a_good_plan(
+    checker: PerceivedSceneChecker, bottle: dict
+) -> None:
+    planner = HeuristicPlanner(plan_noise=False)
+    box = _box(planner, bottle)
+    good = planner.plan(bottle, GraspType.POWER)
+    assert checker.check(good.palm_pose, good.preshape, box).ok
+    side = palm_quat(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    straight = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.0])
+    in_table = np.concatenate([[0.55, 0.2, TABLE_TOP_Z + 0.03], side])
+    assert checker.check(in_table, straight, box).reason == "pregrasp_collision"
+    far = np.concatenate([[1.6, 0.0, 1.2], side])
+    assert checker.check(far, straight, box).reason == "unreachable"
+    # the paper's literal precision rule: the palm 6 cm out from the face, the straight thumb at
+    # full opposition reaching 12 cm out of the palm, through the box
+    paper = HeuristicPlanner(rule="paper", plan_noise=False).plan(bottle, GraspType.PRECISION)
+    verdict = checker.check(paper.palm_pose, paper.preshape, box)
+    assert not verdict.ok and "thumb" in verdict.detail, verdict
+
+
+def test_plans_are_feasible_deterministic_and_ordered_for_reach(bottle: dict) -> None:
+    a = HeuristicPlanner(seed=4)
+    b = HeuristicPlanner(seed=4)
+    for gtype in GraspType:
+        pa, pb = a.plan(bottle, gtype), b.plan(bottle, gtype)
+        np.testing.assert_array_equal(pa.palm_pose, pb.palm_pose)
+        np.testing.assert_array_equal(pa.preshape, pb.preshape)
+        assert pa.diagnostics["rule"] == "feasible"
+        assert pa.diagnostics["checked"] >= 1 and pa.diagnostics["verdicts"]["feasible"] == 1
+    # the top face comes first, then the sides by how much they face the robot
+    planner = HeuristicPlanner(plan_noise=False)
+    feats = planner.features(bottle)
+    box, faces = planner._faces(feats, bottle["camera_pose"][:3, 3])
+    order = [f.name for f in planner._ordered(box, faces)]
+    assert order[0] == "top" and order[1] == "-x"
+
+
+def test_samples_are_feasible_noisy_plans(bottle: dict, checker: PerceivedSceneChecker) -> None:
+    planner = HeuristicPlanner(seed=9)
+    plans = planner.sample(bottle, 6, GraspType.PRECISION)
+    assert len(plans) == 6
+    box = _box(planner, bottle)
+    assert all(checker.check(p.palm_pose, p.preshape, box).ok for p in plans)
+    assert len({tuple(p.palm_pose) for p in plans}) == 6
+
+
+def test_no_feasible_candidate_is_its_own_error(box_observation) -> None:
+    # a box at the table's far corner, 1.05 m from the robot: no candidate the arm reaches
+    far = box_observation((0.92, 0.38), (0.06, 0.06, 0.12))
+    with pytest.raises(NoFeasiblePlanError, match="no feasible power grasp") as info:
+        HeuristicPlanner(plan_noise=False).plan(far, GraspType.POWER)
+    assert sum(info.value.verdicts.values()) >= 1
+    assert "feasible" not in info.value.verdicts
