@@ -1,4 +1,5 @@
-"""The physics-protocol experiment: does a scripted power grasp hold a cylinder in the air?
+"""The physics-protocol experiment: do a scripted power grasp and a fingertip pinch hold a
+cylinder in the air?
 
 For each variant of :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` (the default ``v1``,
 one-field changes of it, and the earlier default ``v0``) a 0.5 kg cylinder (radius 35 mm,
@@ -7,8 +8,9 @@ the hand on the LBR4 arm runs a scripted power side grasp through the trial exec
 close, stiffen, lift 15 cm, hold), then holds it in the air for a further 2 s. Measured over
 those 2 s: creep (object motion relative to the palm frame [mm]), the deepest hand-object
 penetration (every physics step [mm]) and the physics step cost [us]. A 1 kg variant shows the
-hand holds 1 kg. The issue's criterion for the chosen protocol: creep < 1 mm and penetration
-< 1 mm.
+hand holds 1 kg. Pinch rows grasp the same cylinder with a fingertip pinch from above (the
+precision controller, :mod:`grasp_type_bench.sim.pinch`). The criterion for the chosen
+protocol: creep < 1 mm and penetration < 1 mm, for the power grasp and the pinch.
 
     OMP_NUM_THREADS=1 MUJOCO_GL=egl .venv/bin/python benchmarks/bench_grasp_hold.py \\
         [--repeats 3] [--json out.json]
@@ -42,6 +44,7 @@ from grasp_type_bench.sim.physics import (  # noqa: E402
 )
 from grasp_type_bench.sim.scripted import (  # noqa: E402
     calibration_cylinder,
+    pinch_grasp_pose,
     settled_primitive_scene,
     side_grasp_pose,
 )
@@ -86,15 +89,26 @@ def _hand_object_penetration(
     return worst
 
 
-def run_trial(physics: PhysicsProtocol, mass: float, arm: bool = True) -> dict[str, Any]:
+#: The scripted pinch: from above, the pinch point 3 cm below the cylinder's top.
+PINCH = np.array([0.0, 0.4, 0.0, 0.4, 0.0, 0.4, 1.396, 0.6])
+
+
+def run_trial(
+    physics: PhysicsProtocol, mass: float, arm: bool = True, grasp: str = "power"
+) -> dict[str, Any]:
     """One grasp-lift-hold trial; returns the measurements of one table row."""
     obj = calibration_cylinder(mass)  # radius 35 mm, half-height 10 cm
     # upright at (0.6, 0), robot parked, hand open, settled, under the protocol under test
     model, data, executor = settled_primitive_scene(obj, arm=arm, physics=physics)
     center = data.body(C.OBJECT_BODY).xpos.copy()
-    pose, preshape = side_grasp_pose(center, radius=obj.size[0], gap=0.01)
+    if grasp == "pinch":
+        pose, preshape = pinch_grasp_pose(center + np.array([0.0, 0.0, 0.07]), PINCH, top=True)
+        gtype = GraspType.PRECISION
+    else:
+        pose, preshape = side_grasp_pose(center, radius=obj.size[0], gap=0.01)
+        gtype = GraspType.POWER
     start = time.perf_counter()
-    outcome = executor.execute(data, GraspType.POWER, pose, preshape)
+    outcome = executor.execute(data, gtype, pose, preshape)
     trial_s = time.perf_counter() - start
 
     obj_id = model.body(C.OBJECT_BODY).id
@@ -116,6 +130,7 @@ def run_trial(physics: PhysicsProtocol, mass: float, arm: bool = True) -> dict[s
     creep = float(np.linalg.norm(in_palm() - rel0))
     held = bool(outcome.lift_success) and float(data.body(obj_id).xpos[2]) > C.TABLE_TOP_Z + 0.15
     return {
+        "grasp": grasp,
         "protocol": physics.name,
         "protocol_hash": physics.hash()[:12],
         "mass_kg": mass,
@@ -144,10 +159,20 @@ def main() -> None:
     parser.add_argument("--json", default=None, help="also write the rows to this JSON file")
     args = parser.parse_args()
     rows: list[dict[str, Any]] = []
-    plan = [(label, p, m, True) for label, p, m in variants()]
-    plan.append((f"{DEFAULT_PHYSICS.name}, floating hand", DEFAULT_PHYSICS, 0.5, False))
-    for label, physics, mass, arm in plan:
-        runs = [run_trial(physics, mass, arm) for _ in range(max(1, args.repeats))]
+    plan = [(label, p, m, True, "power") for label, p, m in variants()]
+    d = DEFAULT_PHYSICS
+    five = dataclasses.replace(
+        d, name=f"{d.name}-5ms", timestep=0.005, object_solref=(0.01, 1.0), table_solref=(0.01, 1.0)
+    )
+    plan += [
+        (f"{d.name}, floating hand", d, 0.5, False, "power"),
+        (f"{d.name}, precision pinch", d, 0.5, True, "pinch"),
+        (f"{d.name}, precision pinch, floating hand", d, 0.5, False, "pinch"),
+        (f"{d.name} with a 5 ms step", five, 0.5, True, "power"),
+        (f"{d.name} with a 5 ms step, precision pinch", five, 0.5, True, "pinch"),
+    ]
+    for label, physics, mass, arm, grasp in plan:
+        runs = [run_trial(physics, mass, arm, grasp) for _ in range(max(1, args.repeats))]
         row = dict(runs[0])
         deterministic = all(
             (r["creep_mm"], r["penetration_mm"]) == (row["creep_mm"], row["penetration_mm"])

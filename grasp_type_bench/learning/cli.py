@@ -37,7 +37,19 @@ def _add_collect(subparsers: Any) -> None:
     p.add_argument("--type", choices=("precision", "power", "both"), default="both")
     p.add_argument("--trials", type=int, default=5000, help="trial budget per type [5000]")
     p.add_argument("--out", required=True, help="collection directory (created or resumed)")
-    p.add_argument("--successes", type=int, default=None, help="stop each type at its K-th success")
+    p.add_argument(
+        "--successes",
+        type=int,
+        default=200,
+        help="stop each type at its K-th success (and --failures failed grasps) [200: train's "
+        "default k; 0 runs the whole --trials budget]",
+    )
+    p.add_argument(
+        "--failures",
+        type=int,
+        default=400,
+        help="failed grasps each type must also have before it stops [400: train's 2k]",
+    )
     p.add_argument("--workers", type=int, default=1, help="worker processes [1]")
     p.add_argument("--seed", type=int, default=0, help="collection seed [0]")
     p.add_argument("--shard-size", type=int, default=100, help="rows per shard file [100]")
@@ -76,11 +88,13 @@ def _collect(args: argparse.Namespace) -> int:
 
     heuristic = dict(COLLECTION_HEURISTIC) if heuristic_given is None else heuristic_given
     types = collection_types(args.type)
+    successes = args.successes or None
     config = CollectionConfig(
         object_ids=ids,
         grasp_types=types,
         trials=args.trials,
-        successes=args.successes,
+        successes=successes,
+        failures=(args.failures or None) if successes else None,
         seed=args.seed,
         workers=args.workers,
         shard_size=args.shard_size,
@@ -89,7 +103,11 @@ def _collect(args: argparse.Namespace) -> int:
     print(
         f"collecting {'/'.join(t.label for t in types)} on {len(ids)} objects ({args.objects}), "
         f"budget {args.trials} trials per type"
-        + (f", stop at {args.successes} successes" if args.successes else "")
+        + (
+            f", stop at {args.successes} successes and {args.failures} failures"
+            if args.successes
+            else ""
+        )
         + f", seed {args.seed}, {args.workers} worker(s), heuristic {json.dumps(heuristic)}",
         file=sys.stderr,
     )
@@ -127,15 +145,28 @@ def _add_train(subparsers: Any) -> None:
         "train",
         help="fit the PCA, type-aware and type-free grasp models and print their evaluation",
         description=(
-            "Compose the paper's training set (k successes + 2k failures per grasp type, seeded) "
-            "from collected trials, fit the voxel PCA, one classifier + GMM prior per grasp type "
-            "and the type-free model, save them as one model file and print the leave-one-out "
-            "classifier table next to the paper's numbers."
+            "Compose the training set (k successes + 2k failures per grasp type, seeded; the "
+            "paper's k was 20) from collected trials, fit the voxel PCA, one classifier + GMM "
+            "prior per grasp type and the type-free model, save them as one model file and print "
+            "the held-out classifier tables (accuracy with its 95 % interval, F1, ROC-AUC, the "
+            "trivial baseline) next to the paper's numbers."
         ),
     )
     p.add_argument("--data", required=True, help="dataset .npz file or directory of .npz shards")
     p.add_argument("--out", required=True, help="model file to write (.npz)")
-    p.add_argument("--k", type=int, default=20, help="successes per type (failures: 2k) [20]")
+    p.add_argument(
+        "--k",
+        type=int,
+        default=200,
+        help="successes per type (failures: 2k) [200; the paper's real-robot budget was 20]",
+    )
+    p.add_argument(
+        "--cv",
+        choices=("loo", "object", "both"),
+        default="both",
+        help="held-out evaluation: the paper's leave-one-out, a k-fold holding out whole "
+        "objects, or both [both]",
+    )
     p.add_argument(
         "--prior-on",
         choices=("successes", "all"),
@@ -189,7 +220,6 @@ def _train(args: argparse.Namespace) -> int:
     training_set = compose_training_set(
         dataset, k=config.k, failure_ratio=config.failure_ratio, seed=config.seed
     )
-    result = evaluate_classifiers(training_set, config, models.pca)
     path = save_models(models, args.out)
     print(
         f"trained on {len(training_set)} of {len(dataset)} grasps from {args.data} "
@@ -197,6 +227,10 @@ def _train(args: argparse.Namespace) -> int:
         f"features from {'voxel PCA' if models.pca is not None else 'stored features'}, "
         f"protocol hash {models.protocol_hash or '(unknown)'!s})"
     )
-    print(format_evaluation(result))
+    schemes = ("loo", "object") if args.cv == "both" else (args.cv,)
+    titles = {"loo": "leave-one-out", "object": "held-out objects"}
+    for scheme in schemes:
+        result = evaluate_classifiers(training_set, config, models.pca, cv=scheme)
+        print(format_evaluation(result, titles[scheme]))
     print(f"wrote {path}")
     return 0

@@ -62,8 +62,9 @@ __all__ = [
 
 
 #: Heuristic sampler settings ``grasp-type-bench collect`` uses unless given others: the
-#: thumb rotated to 0.6 rad instead of its upper bound (measured, see docs/learning.md).
-COLLECTION_HEURISTIC: dict[str, Any] = {"thumb_j0": 0.6}
+#: feasible heuristic's defaults (its noisy samples are checked against the perceived scene
+#: before they run, docs/learning.md). ``{"rule": "paper"}`` gives the paper's literal sampler.
+COLLECTION_HEURISTIC: dict[str, Any] = {}
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,9 @@ class CollectionConfig:
         grasp_types: Types to collect, each with its own trial stream.
         trials: Trials per type (the budget; with ``successes`` the most a type may use).
         successes: Stop a type at its K-th success (None: run all ``trials``).
+        failures: With ``successes``, stop a type only once it also has this many failed
+            grasps (trials that executed a grasp and failed), so that the training set's
+            failures are there too (``train``: k successes and 2k failures per type).
         seed: Collection seed (per-trial seeds derive from it).
         workers: Processes (1: in this process).
         shard_size: Rows per shard file (a shard is also written when a run ends).
@@ -90,6 +94,7 @@ class CollectionConfig:
     grasp_types: tuple[GraspType, ...] = (GraspType.PRECISION, GraspType.POWER)
     trials: int = 5000
     successes: int | None = None
+    failures: int | None = None
     seed: int = 0
     workers: int = 1
     shard_size: int = 100
@@ -108,6 +113,10 @@ class CollectionConfig:
             _positive_int(name, getattr(self, name))
         if self.successes is not None:
             _positive_int("successes", self.successes)
+        if self.failures is not None:
+            _positive_int("failures", self.failures)
+            if self.successes is None:
+                raise ConfigError("CollectionConfig.failures needs successes (a stop rule)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"CollectionConfig.seed must be an integer >= 0, got {self.seed!r}")
         env_kwargs = {"spawn_region": "train", **dict(self.env_kwargs)}
@@ -228,12 +237,16 @@ class _Stream:
         explicit = (config.trial_indices or {}).get(gtype.label)
         self.order: Sequence[int] = range(config.trials) if explicit is None else explicit
         self.target = config.successes
+        self.failure_target = config.failures or 0
         mine = [r for r in stored if r["grasp_type"] == int(gtype)]
-        self.done: dict[int, bool] = {r["index"]: r["success"] for r in mine}  # index -> success
+        # index -> success, and the indices whose trial executed a grasp
+        self.done: dict[int, bool] = {r["index"]: r["success"] for r in mine}
+        self.planned: set[int] = {r["index"] for r in mine if r.get("planned", True)}
         self.next_pos = 0  # next position of ``order`` to submit
         self.pos = 0  # every trial of order[:pos] is done
         self.stop_pos: int | None = None  # position of the K-th success, once known
         self._prefix_successes = 0  # successes in order[:pos]
+        self._prefix_failures = 0  # failed grasps in order[:pos]
         self._advance()
 
     def _advance(self) -> None:
@@ -242,12 +255,19 @@ class _Stream:
             if index not in self.done:
                 return
             self._prefix_successes += self.done[index]
-            if self.target is not None and self._prefix_successes >= self.target:
+            self._prefix_failures += index in self.planned and not self.done[index]
+            if (
+                self.target is not None
+                and self._prefix_successes >= self.target
+                and self._prefix_failures >= self.failure_target
+            ):
                 self.stop_pos = self.pos
             self.pos += 1
 
-    def record(self, index: int, success: bool) -> None:
+    def record(self, index: int, success: bool, planned: bool = True) -> None:
         self.done[index] = success
+        if planned:
+            self.planned.add(index)
         self._advance()
 
     def finished(self) -> bool:
@@ -318,7 +338,7 @@ def collect(
         nonlocal new
         new += 1
         streams[GraspType(record["grasp_type"])].record(
-            record["index"], bool(record.get("success"))
+            record["index"], bool(record.get("success")), bool(record.get("planned", True))
         )
         pending.append(record)
         if sum(_stream(r).writable(r["index"]) for r in pending) >= config.shard_size:

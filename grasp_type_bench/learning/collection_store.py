@@ -75,7 +75,8 @@ def check_manifest(out_dir: Path, manifest: dict[str, Any]) -> None:
 
 
 def stored_trials(out_dir: str | Path) -> list[dict[str, Any]]:
-    """Light records (type, index, success, failure reason) of every trial stored in ``out_dir``."""
+    """Light records (type, index, success, planned, failure reason) of every trial stored in
+    ``out_dir``."""
     out_dir = Path(out_dir)
     rows: list[dict[str, Any]] = []
     for directory in (out_dir, out_dir / UNPLANNED_DIR):
@@ -93,6 +94,7 @@ def stored_trials(out_dir: str | Path) -> list[dict[str, Any]]:
                             "grasp_type": int(types[j]),
                             "index": int(index[j]),
                             "success": bool(success[j]) if success is not None else False,
+                            "planned": success is not None,
                             "failure_reason": str(reasons[j]),
                         }
                     )

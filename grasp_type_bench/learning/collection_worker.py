@@ -24,6 +24,7 @@ from grasp_type_bench.grasp_types import GraspType
 
 __all__ = [
     "ENV_ID",
+    "NO_FEASIBLE_PLAN",
     "RESET_FAILED",
     "SEGMENTATION_FAILED",
     "WORKER_THREAD_VARS",
@@ -46,6 +47,8 @@ ENV_ID = "GraspType-v0"
 SEGMENTATION_FAILED = "segmentation_failed"
 #: ``failure_reason`` of a trial whose ``env.reset`` failed (the object did not settle).
 RESET_FAILED = "reset_failed"
+#: ``failure_reason`` of a trial whose sampler found no feasible grasp (no grasp executed).
+NO_FEASIBLE_PLAN = "no_feasible_plan"
 #: Thread-count variables every worker process gets set to 1 (one process per core).
 WORKER_THREAD_VARS: tuple[str, ...] = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS")
 
@@ -176,7 +179,10 @@ def init_worker(env_kwargs: Mapping[str, Any], heuristic_options: Mapping[str, A
     # data-reuse check fails on the next reset; the env's contract is tested with the env.
     # The terminal observation is never read here: skip its render.
     _STATE["env"] = gym.make(env_id, disable_env_checker=True, final_observation="initial", **kw)
-    _STATE["heuristic"] = HeuristicPlanner(**dict(heuristic_options))
+    heuristic = HeuristicPlanner(**dict(heuristic_options))
+    # the sampler checks its grasps for the env that executes them (its arm and trial settings)
+    heuristic.bind_env(execution_protocol(env_kwargs))
+    _STATE["heuristic"] = heuristic
 
 
 def close_worker() -> None:
@@ -246,7 +252,11 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
         record.update(planned=False, failure_reason=SEGMENTATION_FAILED)
         return record
     camera_position = np.asarray(obs["camera_pose"], dtype=np.float64)[:3, 3]
-    plan = heuristic.sample_features(features, camera_position, 1, gtype)[0]
+    plans = heuristic.sample_features(features, camera_position, 1, gtype)
+    if not plans:  # the sampler found no feasible noisy grasp on this view
+        record.update(planned=False, failure_reason=NO_FEASIBLE_PLAN)
+        return record
+    plan = plans[0]
     _, _, _, _, out = env.step(plan.to_action())
     executed = {t.label: int(t) for t in GraspType}.get(str(out["executed_type"]), -1)
     record.update(

@@ -41,12 +41,18 @@ class InferenceConfig:
         max_iterations: L-BFGS-B iteration cap per type.
         gtol: L-BFGS-B projected-gradient tolerance (scipy default).
         ftol: L-BFGS-B relative objective-decrease tolerance (scipy default).
+        trust_position: Largest move of the palm position from the initial grasp [m], as box
+            bounds of L-BFGS-B, or None (the paper: unbounded; the prior alone holds the palm,
+            and with a linear classifier it drifts a median 10 cm, often out of reach).
+        trust_rotation: Largest change of each palm orientation angle [rad], or None.
     """
 
     prior_weight: float = 0.5
     max_iterations: int = 200
     gtol: float = 1e-5
     ftol: float = 2.220446049250313e-09
+    trust_position: float | None = None
+    trust_rotation: float | None = None
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.prior_weight) and self.prior_weight >= 0):
@@ -64,6 +70,10 @@ class InferenceConfig:
         for name in ("gtol", "ftol"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be > 0; got {getattr(self, name)!r}")
+        for name in ("trust_position", "trust_rotation"):
+            value = getattr(self, name)
+            if value is not None and not (np.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} must be None or a number > 0; got {value!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,10 +120,18 @@ class MapPlan:
         return self.best.grasp_type
 
 
-def theta_bounds() -> list[tuple[float | None, float | None]]:
-    """L-BFGS-B bounds: palm pose (6) unbounded, preshape (8) within PRESHAPE_PLANNING_LIMITS."""
-    free: list[tuple[float | None, float | None]] = [(None, None)] * 6
-    return free + [(float(lo), float(hi)) for lo, hi in PRESHAPE_PLANNING_LIMITS]
+def theta_bounds(
+    theta0: np.ndarray | None = None, config: InferenceConfig | None = None
+) -> list[tuple[float | None, float | None]]:
+    """L-BFGS-B bounds: the palm pose (6) unbounded, or within the trust region around
+    ``theta0`` when ``config`` sets one; the preshape (8) within PRESHAPE_PLANNING_LIMITS."""
+    pose: list[tuple[float | None, float | None]] = [(None, None)] * 6
+    if theta0 is not None and config is not None:
+        for k, radius in ((0, config.trust_position), (3, config.trust_rotation)):
+            if radius is not None:
+                for i in range(k, k + 3):
+                    pose[i] = (float(theta0[i] - radius), float(theta0[i] + radius))
+    return pose + [(float(lo), float(hi)) for lo, hi in PRESHAPE_PLANNING_LIMITS]
 
 
 def objective(
@@ -164,7 +182,7 @@ def infer_type(
         start,
         method="L-BFGS-B",
         jac=True,
-        bounds=theta_bounds(),
+        bounds=theta_bounds(start, config),
         options={"maxiter": config.max_iterations, "gtol": config.gtol, "ftol": config.ftol},
     )
     theta = np.asarray(res.x, dtype=np.float64)

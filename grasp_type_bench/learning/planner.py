@@ -30,7 +30,21 @@ if TYPE_CHECKING:
     from grasp_type_bench.learning.inference import InferenceResult
     from grasp_type_bench.learning.training import TrainedModels
 
-__all__ = ["DEFAULT_MODEL_FILE", "TypeAwarePlanner", "TypeFreePlanner", "default_model_path"]
+__all__ = [
+    "DEFAULT_MODEL_FILE",
+    "INFERENCE_MODES",
+    "TypeAwarePlanner",
+    "TypeFreePlanner",
+    "default_model_path",
+]
+
+#: The learned planners' ``mode`` values: ``"feasible"`` (feasible heuristic starts, a trust
+#: region, every result checked against the perceived scene) and ``"paper"`` (the paper's
+#: inference: one start on the face closest to the camera, unbounded palm pose, no check).
+INFERENCE_MODES: tuple[str, ...] = ("feasible", "paper")
+#: Shares of the step from the start to the MAP result tried, in order, until one is
+#: feasible (0: the start itself, feasible by construction).
+_PULLBACK: tuple[float, ...] = (1.0, 0.5, 0.25, 0.0)
 
 #: File name of the bundled model in ``assets/models/`` (written by ``grasp-type-bench train``).
 DEFAULT_MODEL_FILE = "grasp_model.npz"
@@ -71,6 +85,10 @@ class _LearnedPlanner:
         heuristic: Mapping[str, Any] | None = None,
         seed: int | None = None,
         check_protocol: bool = True,
+        mode: str = "feasible",
+        restarts: int = 3,
+        trust_position: float | None = 0.03,
+        trust_rotation: float | None = 0.25,
     ) -> None:
         from grasp_type_bench.learning.inference import InferenceConfig
         from grasp_type_bench.learning.serialization import load_models
@@ -84,10 +102,26 @@ class _LearnedPlanner:
                 f"planner {self.name!r}: model {path} was trained on precomputed features and has "
                 "no voxel PCA, so it cannot plan from a depth image; train it on voxel grids"
             )
-        self.inference = InferenceConfig(prior_weight=prior_weight, max_iterations=max_iterations)
-        # The initial grasp is the heuristic's noise-free grasp on the face closest to the camera
-        # unless the heuristic options say otherwise.
-        options = {"plan_noise": False, **dict(heuristic or {})}
+        if mode not in INFERENCE_MODES:
+            raise ConfigError(
+                f"planner {self.name!r}: mode {mode!r} unknown; valid: {list(INFERENCE_MODES)}"
+            )
+        if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 1:
+            raise ConfigError(f"planner {self.name!r}: restarts must be >= 1, got {restarts!r}")
+        self.mode = mode
+        self.restarts = 1 if mode == "paper" else restarts
+        paper = mode == "paper"
+        self.inference = InferenceConfig(
+            prior_weight=prior_weight,
+            max_iterations=max_iterations,
+            trust_position=None if paper else trust_position,
+            trust_rotation=None if paper else trust_rotation,
+        )
+        # The initial grasps are the heuristic's noise-free feasible grasps (mode "feasible";
+        # "paper": its literal grasp on the face closest to the camera), unless the heuristic
+        # options say otherwise.
+        rule = {"rule": "paper"} if paper else {}
+        options = {"plan_noise": False, **rule, **dict(heuristic or {})}
         self._heuristic = HeuristicPlanner(seed=seed, **options)
 
     @classmethod
@@ -117,6 +151,11 @@ class _LearnedPlanner:
     def reset(self, seed: int | None = None) -> None:
         """Re-seed the heuristic initialiser (inference itself is deterministic)."""
         self._heuristic.reset(seed)
+
+    def bind_env(self, execution: Mapping[str, Any]) -> None:
+        """Plan for the env that executes the plans: its arm and trial settings decide the
+        feasibility checks (as :meth:`HeuristicPlanner.bind_env`)."""
+        self._heuristic.bind_env(execution)
 
     def check_env_protocol(self, protocol: Mapping[str, Any]) -> None:
         """Refuse an env whose execution settings differ from the training data's.
@@ -165,11 +204,73 @@ class _LearnedPlanner:
     def _initial_theta(
         self, feats: Any, camera: np.ndarray, grasp_type: GraspType
     ) -> tuple[np.ndarray, str]:
+        """The first starting configuration and its face (the heuristic's plan)."""
+        thetas, faces = self._initial_thetas(feats, camera, grasp_type)
+        return thetas[0], faces[0]
+
+    def _initial_thetas(
+        self, feats: Any, camera: np.ndarray, grasp_type: GraspType
+    ) -> tuple[list[np.ndarray], list[str]]:
+        """The starting configurations (``restarts`` of them at most) and their faces.
+
+        Raises:
+            NoFeasiblePlanError: The heuristic finds no feasible grasp (mode "feasible").
+        """
         from grasp_type_bench.perception import theta_from_world
 
-        init = self._heuristic.plan_features(feats, camera, grasp_type)
-        theta0 = theta_from_world(init.palm_pose, init.preshape, feats.frame)
-        return np.asarray(theta0, dtype=np.float64), str(init.diagnostics.get("face", ""))
+        if self.mode == "paper":
+            plans = [self._heuristic.plan_features(feats, camera, grasp_type)]
+        else:
+            plans = self._heuristic.feasible_plans(feats, camera, self.restarts, grasp_type)
+        thetas = [
+            np.asarray(theta_from_world(p.palm_pose, p.preshape, feats.frame), dtype=np.float64)
+            for p in plans
+        ]
+        return thetas, [str(p.diagnostics.get("face", "")) for p in plans]
+
+    def _optimise(
+        self, model: Any, o: np.ndarray, thetas: list[np.ndarray], feats: Any, gtype: GraspType
+    ) -> tuple[InferenceResult, dict[str, Any]]:
+        """MAP from every start; each result is checked against the perceived scene and, when
+        infeasible, pulled back toward its (feasible) start; the lowest objective wins.
+
+        Returns:
+            The chosen result (with the type ``gtype``) and what happened to each start.
+        """
+        from dataclasses import replace
+
+        from grasp_type_bench.learning.inference import infer_type, objective
+        from grasp_type_bench.perception import theta_to_world
+
+        best: InferenceResult | None = None
+        trace = []
+        for theta0 in thetas:
+            result = replace(infer_type(model, o, theta0, self.inference), grasp_type=gtype)
+            pulled = 0.0
+            if self.mode == "feasible":
+                for share in _PULLBACK:
+                    theta = result.theta_init + share * (result.theta - result.theta_init)
+                    palm, preshape = theta_to_world(theta, feats.frame)
+                    plan = GraspPlan(grasp_type=gtype, palm_pose=palm, preshape=preshape)
+                    if share == 0.0 or self._heuristic.check_plan(plan, feats).ok:
+                        break
+                if share < 1.0:
+                    value, _ = objective(model, o, theta, self.inference.prior_weight)
+                    result = replace(
+                        result,
+                        theta=theta,
+                        objective=float(value),
+                        success_probability=float(model.success_probability(o, theta)),
+                        log_prior=float(model.log_prior(theta)),
+                    )
+                pulled = 1.0 - share
+            trace.append(
+                {"objective": result.objective, "iterations": result.n_iterations, "pulled": pulled}
+            )
+            if best is None or result.objective < best.objective:
+                best = result
+        assert best is not None
+        return best, {"starts": trace}
 
     def _plan_from(
         self,
@@ -216,6 +317,14 @@ class TypeAwarePlanner(_LearnedPlanner):
         seed: Seed of the heuristic initialiser (only matters with ``plan_noise``).
         check_protocol: Let :meth:`check_env_protocol` refuse an env whose execution settings
             differ from those the training data was collected under (default True).
+        mode: ``"feasible"`` (default): start from the feasible heuristic's first ``restarts``
+            grasps, bound the palm to a trust region around each start, check each result
+            against the perceived scene and pull an infeasible one back toward its start; the
+            lowest objective wins. ``"paper"``: the paper's inference (one start, the heuristic's
+            literal grasp on the face closest to the camera; unbounded palm; no check).
+        restarts: Starting grasps per type (mode "feasible").
+        trust_position: Trust-region radius of the palm position [m] (None: unbounded).
+        trust_rotation: Trust-region radius of each palm orientation angle [rad].
 
     Raises:
         ModelNotFoundError: No model file. ModelFileError / ProtocolMismatchError: unusable model.
@@ -231,26 +340,28 @@ class TypeAwarePlanner(_LearnedPlanner):
         wanted = resolve_grasp_type(self.name, self.supported_types, grasp_type)
         feats, o, camera = self._perceive(observation)
         types = [wanted] if wanted is not None else list(self.models.type_models)
-        inits, faces = {}, {}
+        results: dict[GraspType, InferenceResult] = {}
+        faces, traces = {}, {}
         for t in types:
-            inits[t], faces[t.label] = self._initial_theta(feats, camera, t)
-        from grasp_type_bench.learning.inference import infer_grasp
-
-        result = infer_grasp(
-            self.models.type_models, o, inits, grasp_type=wanted, config=self.inference
-        )
-        chosen = result.best.grasp_type
+            thetas, faces[t.label] = self._initial_thetas(feats, camera, t)
+            results[t], traces[t.label] = self._optimise(
+                self.models.type_models[t], o, thetas, feats, t
+            )
+        # the type with the lower objective, or the requested one (paper Sec. III-C)
+        best = min(results.values(), key=lambda r: r.objective)
+        chosen = best.grasp_type
         assert chosen is not None
-        per_type = {t.label: _result_summary(r) for t, r in result.per_type.items()}
+        per_type = {t.label: _result_summary(r) for t, r in results.items()}
         return self._plan_from(
             feats,
-            result.best,
+            best,
             chosen,
             start,
             {
                 "requested_type": None if wanted is None else wanted.label,
                 "init_face": faces,
                 "per_type": per_type,
+                "starts": traces,
             },
         )
 
@@ -264,7 +375,8 @@ class TypeFreePlanner(_LearnedPlanner):
 
     Args:
         model_path, protocol_hash, prior_weight, max_iterations, heuristic, seed,
-            check_protocol: As for :class:`TypeAwarePlanner`.
+            check_protocol, mode, restarts, trust_position, trust_rotation: As for
+            :class:`TypeAwarePlanner` (the same inference budget).
         default_type: Type executed when ``plan`` is given none.
         init_type: Type whose heuristic grasp (standoff) initialises inference.
     """
@@ -283,6 +395,10 @@ class TypeFreePlanner(_LearnedPlanner):
         default_type: str = "precision",
         init_type: str = "precision",
         check_protocol: bool = True,
+        mode: str = "feasible",
+        restarts: int = 3,
+        trust_position: float | None = 0.03,
+        trust_rotation: float | None = 0.25,
     ) -> None:
         super().__init__(
             model_path=model_path,
@@ -292,6 +408,10 @@ class TypeFreePlanner(_LearnedPlanner):
             heuristic=heuristic,
             seed=seed,
             check_protocol=check_protocol,
+            mode=mode,
+            restarts=restarts,
+            trust_position=trust_position,
+            trust_rotation=trust_rotation,
         )
         self.default_type = parse_grasp_type(default_type)
         self.init_type = parse_grasp_type(init_type)
@@ -304,15 +424,17 @@ class TypeFreePlanner(_LearnedPlanner):
         wanted = resolve_grasp_type(self.name, self.supported_types, grasp_type)
         executed = self.default_type if wanted is None else wanted
         feats, o, camera = self._perceive(observation)
-        theta0, face = self._initial_theta(feats, camera, self.init_type)
-        from grasp_type_bench.learning.inference import infer_grasp
-
-        # One model for every type: infer_grasp with a single entry keyed by the executed type.
-        result = infer_grasp({executed: self.models.type_free}, o, theta0, config=self.inference)
+        # the same starts, trust region and checks as the type-aware planner (a fair budget)
+        thetas, faces = self._initial_thetas(feats, camera, self.init_type)
+        best, trace = self._optimise(self.models.type_free, o, thetas, feats, executed)
         return self._plan_from(
             feats,
-            result.best,
+            best,
             executed,
             start,
-            {"requested_type": None if wanted is None else wanted.label, "init_face": face},
+            {
+                "requested_type": None if wanted is None else wanted.label,
+                "init_face": faces,
+                "starts": trace,
+            },
         )

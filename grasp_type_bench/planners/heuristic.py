@@ -340,10 +340,41 @@ class HeuristicPlanner:
         gtype: GraspType,
         start: float,
     ) -> GraspPlan:
+        return self._feasible(features, box, faces, gtype, start, 1)[0]
+
+    def feasible_plans(
+        self,
+        features: Features,
+        camera_position: np.ndarray,
+        n: int,
+        grasp_type: GraspType | None = None,
+    ) -> list[GraspPlan]:
+        """Up to ``n`` feasible plans in the order the planner tries them (the first is
+        :meth:`plan_features`'s), e.g. as starting points of a learned planner's inference.
+
+        Raises:
+            NoFeasiblePlanError: None is feasible.
+        """
+        _check_count(n)
+        start = time.perf_counter()
+        box, faces = self._faces(features, camera_position)
+        return self._feasible(features, box, faces, self._type(grasp_type), start, int(n))
+
+    def _feasible(
+        self,
+        features: Features,
+        box: OrientedBox,
+        faces: list[BoxFace],
+        gtype: GraspType,
+        start: float,
+        n: int,
+    ) -> list[GraspPlan]:
+        """The first ``n`` feasible candidates (at most ``n * max_arm_checks`` arm checks)."""
         verdicts: dict[str, int] = {}
+        found: list[GraspPlan] = []
         arm_checks = 0
         for k, (face, variant) in enumerate(self._variants(box, faces)):
-            if k >= self.config.max_checks or arm_checks >= self.config.max_arm_checks:
+            if k >= n * self.config.max_checks or arm_checks >= n * self.config.max_arm_checks:
                 break
             noise = self.config.plan_noise
             plan = self._clear(
@@ -355,19 +386,31 @@ class HeuristicPlanner:
                 verdict = self._check(plan, box)
             verdicts[verdict.reason] = verdicts.get(verdict.reason, 0) + 1
             if verdict.ok:
-                diagnostics = {**plan.diagnostics, "checked": k + 1, "verdicts": verdicts}
-                return GraspPlan(
-                    grasp_type=plan.grasp_type,
-                    palm_pose=plan.palm_pose,
-                    preshape=plan.preshape,
-                    planning_time_s=time.perf_counter() - start,
-                    diagnostics=diagnostics,
+                diagnostics = {**plan.diagnostics, "checked": k + 1, "verdicts": dict(verdicts)}
+                found.append(
+                    GraspPlan(
+                        grasp_type=plan.grasp_type,
+                        palm_pose=plan.palm_pose,
+                        preshape=plan.preshape,
+                        planning_time_s=time.perf_counter() - start,
+                        diagnostics=diagnostics,
+                    )
                 )
-        raise NoFeasiblePlanError(
-            f"heuristic planner: no feasible {gtype.label} grasp among {sum(verdicts.values())} "
-            f"candidates on faces {[f.name for f in faces]} ({verdicts})",
-            verdicts,
-        )
+                if len(found) >= n:
+                    break
+        if not found:
+            raise NoFeasiblePlanError(
+                f"heuristic planner: no feasible {gtype.label} grasp among "
+                f"{sum(verdicts.values())} candidates on faces {[f.name for f in faces]} "
+                f"({verdicts})",
+                verdicts,
+            )
+        return found
+
+    def check_plan(self, plan: GraspPlan, features: Features) -> Any:
+        """The perceived-scene verdict on any plan for this view (e.g. a learned planner's)."""
+        box = features.table_box if self.config.box_fit == "upright" else features.box
+        return self._check(plan, box.world_aligned())
 
     def _variants(
         self, box: OrientedBox, faces: list[BoxFace]

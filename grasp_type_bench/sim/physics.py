@@ -10,10 +10,17 @@ impratio 10, a stiff object contact that wins over the hand's by priority.
 Named protocols (:data:`PHYSICS_PROTOCOLS`):
 
 - ``v0`` (2026-12-12): time step 2 ms, object contact time constant 4 ms.
-- ``v1`` (2026-12-13, the default): time step 4 ms, object contact time constant 8 ms (MuJoCo's
-  floor is 2 time steps). Half the physics steps per trial for the same simulated time; it keeps
-  the hold criterion (creep and penetration under 1 mm, ``docs/physics.md``) and was adopted to
-  meet the env's speed target (``docs/performance.md``).
+- ``v1`` (2026-12-13): time step 4 ms, object contact time constant 8 ms (MuJoCo's floor is 2
+  time steps). Half the physics steps per trial for the same simulated time; it kept the hold
+  criterion (creep and penetration under 1 mm, ``docs/physics.md``).
+- ``v2`` (2026-12-16, the default): time step 5 ms, object and table contact time constant 10 ms
+  (the table's now also governs the hand's contacts with it: under MuJoCo's default the light
+  finger links sank centimetres into it), fingertips with the grip of the real hand's silicone
+  tips (sliding friction 1.5, torsional 0.02 m, winning over the object's by priority), and the
+  floating hand's weld anchored at its base (v0 and v1 had MjSpec's default anchor a metre off,
+  which made the hand lag and overshoot by up to 33 mm). Measured with the oracle and the hold
+  experiment (``docs/physics.md``): the 5 ms step kept every rate and the hold criterion, for
+  about a fifth fewer physics steps per trial.
 """
 
 from __future__ import annotations
@@ -78,7 +85,7 @@ class PhysicsProtocol:
     """
 
     name: str = "v2"
-    timestep: float = 0.004
+    timestep: float = 0.005
     integrator: str = "implicitfast"
     cone: str = "elliptic"
     impratio: float = 10.0
@@ -86,14 +93,14 @@ class PhysicsProtocol:
     solver_iterations: int = 100
     object_condim: int = 4
     object_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
-    object_solref: tuple[float, float] = (0.008, 1.0)
+    object_solref: tuple[float, float] = (0.01, 1.0)
     object_solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     object_priority: int = 1
     hand_friction: float = 1.0
     tip_contact: dict[str, Any] | None = dataclasses.field(
         default_factory=lambda: {"condim": 4, "friction": [1.5, 0.02, 0.0001]}
     )
-    table_solref: tuple[float, float] | None = (0.008, 1.0)
+    table_solref: tuple[float, float] | None = (0.01, 1.0)
     floating_weld_solref: tuple[float, float] = (0.01, 1.0)
     floating_weld_anchor: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
@@ -207,6 +214,7 @@ DEFAULT_PHYSICS = PhysicsProtocol()
 _V1 = PhysicsProtocol(
     name="v1",
     timestep=0.004,
+    object_solref=(0.008, 1.0),
     floating_weld_anchor=(0.0, 1.0, 0.0),
     tip_contact=None,
     table_solref=None,

@@ -12,8 +12,10 @@ from grasp_type_bench.sim.primitives import PrimitiveObject
 from grasp_type_bench.sim.scene import build_model
 
 __all__ = [
+    "PINCH_PRESHAPE",
     "calibration_cylinder",
     "palm_quat",
+    "pinch_grasp_pose",
     "settled_primitive_scene",
     "side_grasp_pose",
     "top_grasp_pose",
@@ -84,3 +86,28 @@ def settled_primitive_scene(
     executor.set_hand(data, executor.hand_targets(np.zeros(8)), teleport=True)
     mujoco.mj_step(model, data, nstep=round(C.SETTLE_TIME / model.opt.timestep))
     return model, data, executor
+
+
+#: Preshape of the scripted pinch: fingers flexed so the tips point at the object, thumb opposed
+#: (rad, preshape order).
+PINCH_PRESHAPE = np.array([0.0, 0.6, 0.0, 0.6, 0.0, 0.6, 1.3, 0.6])
+
+
+def pinch_grasp_pose(
+    center: np.ndarray, preshape: np.ndarray = PINCH_PRESHAPE, top: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """A fingertip pinch centred on ``center``: from the robot's side (approach +x, thumb up)
+    or, with ``top``, from above; the palm placed so that the preshape's pinch point
+    (:func:`~grasp_type_bench.sim.pinch.pinch_point_in_palm`) is at ``center``. Returns
+    (palm pose (7,), preshape (8,))."""
+    from grasp_type_bench.sim.pinch import pinch_point_in_palm
+    from grasp_type_bench.sim.poses import quat_to_matrix
+
+    if top:
+        quat = palm_quat(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))
+    else:
+        quat = palm_quat(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    pos = np.asarray(center, dtype=np.float64) - quat_to_matrix(quat) @ pinch_point_in_palm(
+        preshape
+    )
+    return np.concatenate([pos, quat]), np.asarray(preshape, dtype=np.float64).copy()
