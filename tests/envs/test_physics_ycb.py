@@ -14,7 +14,7 @@ import grasp_type_bench  # noqa: F401
 from grasp_type_bench.errors import GraspTypeBenchError
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.poses import pose_to_matrix
-from grasp_type_bench.sim.scripted import palm_quat
+from grasp_type_bench.sim.scripted import palm_quat, pinch_grasp_pose
 
 YCB_OBJECTS = ["019_pitcher_base", "006_mustard_bottle", "005_tomato_soup_can"]
 
@@ -44,21 +44,30 @@ def test_scripted_power_grasp_lifts_ycb_object(ycb_env: gym.Env, object_id: str)
     assert out["object_rise"] > 0.1
 
 
-def test_fingertip_grasp_on_small_object_is_precision(ycb_env: gym.Env) -> None:
-    info = _reset_upright(ycb_env, "005_tomato_soup_can")
-    lo, hi = world_bounds(ycb_env, "005_tomato_soup_can", np.asarray(info["object_pose"]))
+@pytest.mark.parametrize(
+    ("object_id", "top", "preshape"),
+    [
+        ("005_tomato_soup_can", True, [0, 0.6, 0, 0.6, 0, 0.6, 1.3, 0.6]),
+        ("006_mustard_bottle", False, [0, 0.4, 0, 0.4, 0, 0.4, 1.396, 0.6]),
+    ],
+)
+def test_fingertip_pinch_on_a_ycb_object_is_a_held_precision_grasp(
+    ycb_env: gym.Env, object_id: str, top: bool, preshape: list[float]
+) -> None:
+    info = _reset_upright(ycb_env, object_id)
+    lo, hi = world_bounds(ycb_env, object_id, np.asarray(info["object_pose"]))
     centre = (lo + hi) / 2.0
-    # palm 9 cm above the lid, approach straight down, thumb toward +y: a three-finger pinch
-    # (at 8 cm the thumb's base link sits 1 cm from the can, and the closing fingers push the can
-    # against it: a power grasp by the contact rule)
-    pos = np.array([centre[0] - 0.05, centre[1] - 0.016, hi[2] + 0.09])
-    quat = palm_quat(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))
-    preshape = np.array([0.06, -0.09, -0.2, 0.43, 0.2, 0.38, 0.98, 0.9])
-    action = {"grasp_type": 0, "palm_pose": np.concatenate([pos, quat]), "preshape": preshape}
-    _obs, reward, _term, _trunc, out = ycb_env.step(action)
-    assert out["lift_success"], out
+    if top:  # the pinch point 3 cm below the lid, the thumb opposing the finger tips across it
+        centre[2] = hi[2] - 0.03
+    pose, shape = pinch_grasp_pose(centre, np.array(preshape), top=top)
+    _obs, reward, _term, _trunc, out = ycb_env.step(
+        {"grasp_type": 0, "palm_pose": pose, "preshape": shape}
+    )
+    assert out["lift_success"] and out["object_rise"] > 0.1, out
     assert out["executed_type"] == "precision", out["contacts"]
+    # fingertips only: the distal links, the thumb's among them, carry every contact
     assert all(name.endswith("_link3") for name in out["contacts"])
+    assert "hand/thumb_link3" in out["contacts"]
     assert reward == 1.0
 
 
