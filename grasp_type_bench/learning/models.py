@@ -137,13 +137,15 @@ class TypeGraspModel:
 
     def __post_init__(self) -> None:
         dim = FEATURE_DIM + THETA_DIM
-        coef = np.asarray(self.coef, dtype=np.float64).reshape(-1)
+        # C order whatever was given (fitted or loaded): the same numbers in another memory
+        # order take other BLAS code paths and round differently
+        coef = np.ascontiguousarray(self.coef, dtype=np.float64).reshape(-1)
         if coef.shape != (dim,):
             raise DatasetError(f"classifier coef must have {dim} entries; got {coef.shape}")
-        weights = np.asarray(self.gmm_weights, dtype=np.float64)
+        weights = np.ascontiguousarray(self.gmm_weights, dtype=np.float64)
         k = weights.shape[0]
-        means = np.asarray(self.gmm_means, dtype=np.float64)
-        covs = np.asarray(self.gmm_covariances, dtype=np.float64)
+        means = np.ascontiguousarray(self.gmm_means, dtype=np.float64)
+        covs = np.ascontiguousarray(self.gmm_covariances, dtype=np.float64)
         if (
             weights.ndim != 1
             or means.shape != (k, THETA_DIM)

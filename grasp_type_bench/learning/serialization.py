@@ -124,13 +124,20 @@ def _read_arrays(path: Path) -> dict[str, np.ndarray]:
         )
     try:
         with np.load(path, allow_pickle=False) as data:
-            return {key: data[key] for key in data.files}
+            # C order whatever the file stored: the same arrays in Fortran order would take other
+            # BLAS code paths and move plans by float round-off (amplified by the simulation)
+            return {key: _c_order(data[key]) for key in data.files}
     except _DAMAGE as exc:
         raise ModelFileError(
             f"{path} is not a grasp-type-bench model file: it is truncated or corrupt "
             f"({type(exc).__name__}: {exc}). Copy it again or retrain it with "
             "`grasp-type-bench train`."
         ) from None
+
+
+def _c_order(array: np.ndarray) -> np.ndarray:
+    """``array`` in C order (0-d and C-ordered arrays as they are)."""
+    return array if array.flags.c_contiguous else np.ascontiguousarray(array)
 
 
 def _meta_field(path: Path, meta: Mapping[str, Any], key: str, kind: type) -> Any:

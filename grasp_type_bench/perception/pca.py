@@ -266,7 +266,9 @@ class VoxelPCA:
 
 
 def _array(value: np.ndarray, name: str, ndim: int, length: int | None = None) -> FloatArray:
-    arr = np.array(value, dtype=np.float64)
+    # C order whatever was given (sklearn's fit or a file): the same numbers in another memory
+    # order take other BLAS code paths and round differently
+    arr = np.array(value, dtype=np.float64, order="C")
     if arr.ndim != ndim or (length is not None and arr.shape[0] != length):
         want = f"({length},)" if length is not None else f"{ndim}-D"
         raise PCAFileError(f"VoxelPCA {name} must be {want}, got shape {arr.shape}")

@@ -26,6 +26,11 @@ __all__ = ["GraspPlan", "Planner", "resolve_grasp_type"]
 QUAT_NORM_TOL = 1e-6
 #: Tolerance on the preshape limits [rad] (absorbs float round-off of clipped values).
 LIMIT_TOL = 1e-9
+#: A plan's palm position [m], quaternion components and preshape [rad] are rounded to this
+#: grid: round-off below it (another BLAS kernel, another array memory order, 1e-15 relative in
+#: perception or inference) does not reach the simulation, whose contacts amplify any difference
+#: into another outcome. 0.1 µm and 0.1 µrad are far below what a robot can execute.
+PLAN_GRID = 1e-7
 
 
 def _read_only(values: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
@@ -38,6 +43,16 @@ def _read_only(values: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
     return arr
 
 
+def _on_grid(values: np.ndarray, unit_tail: bool = False) -> np.ndarray:
+    """``values`` rounded to :data:`PLAN_GRID` (read-only); with ``unit_tail`` the last four
+    (a quaternion) are renormalised after rounding (deterministic: equal inputs, equal output)."""
+    out = np.round(np.asarray(values, dtype=np.float64) / PLAN_GRID) * PLAN_GRID
+    if unit_tail:
+        out[3:] /= np.linalg.norm(out[3:])
+    out.setflags(write=False)
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class GraspPlan:
     """One planned grasp, in the env's action terms plus what the planner knows about it.
@@ -45,10 +60,11 @@ class GraspPlan:
     Attributes:
         grasp_type: The grasp type to execute (selects the env's closing controller).
         palm_pose: (7,) float64 palm-site pose in the world frame, ``[x, y, z, qw, qx, qy, qz]``
-            [m; unit quaternion, scalar first]. Stored read-only.
+            [m; unit quaternion, scalar first]. Stored read-only, rounded to
+            :data:`PLAN_GRID` (so round-off in a planner cannot change the trial).
         preshape: (8,) float64 preshape joints [rad], order
             ``[index j0, index j1, middle j0, middle j1, ring j0, ring j1, thumb j0, thumb j1]``,
-            within ``PRESHAPE_LIMITS``. Stored read-only.
+            within ``PRESHAPE_LIMITS``. Stored read-only, rounded to :data:`PLAN_GRID`.
         score: The planner's own score of the grasp (e.g. predicted success probability), or None.
         planning_time_s: Wall time the planner spent on this plan [s].
         diagnostics: Free-form, JSON-serialisable details (face chosen, iterations, ...).
@@ -76,8 +92,8 @@ class GraspPlan:
                 f"GraspPlan.palm_pose quaternion must be unit (|q| = 1 ± {QUAT_NORM_TOL}), "
                 f"got |q| = {norm!r} for q = {pose[3:].tolist()}"
             )
-        set_(self, "palm_pose", pose)
-        preshape = _read_only(self.preshape, (8,), "preshape")
+        set_(self, "palm_pose", _on_grid(pose, unit_tail=True))
+        preshape = _on_grid(_read_only(self.preshape, (8,), "preshape"))
         lo, hi = PRESHAPE_LIMITS[:, 0], PRESHAPE_LIMITS[:, 1]
         bad = np.flatnonzero((preshape < lo - LIMIT_TOL) | (preshape > hi + LIMIT_TOL))
         if bad.size:
