@@ -47,8 +47,9 @@ def _add_collect(subparsers: Any) -> None:
     p.add_argument(
         "--failures",
         type=int,
-        default=400,
-        help="failed grasps each type must also have before it stops [400: train's 2k]",
+        default=200,
+        help="failed grasps each type must also have before it stops [200: train's k failures "
+        "per k successes; the paper's sets had 2k]",
     )
     p.add_argument("--workers", type=int, default=1, help="worker processes [1]")
     p.add_argument("--seed", type=int, default=0, help="collection seed [0]")
@@ -145,9 +146,10 @@ def _add_train(subparsers: Any) -> None:
         "train",
         help="fit the PCA, type-aware and type-free grasp models and print their evaluation",
         description=(
-            "Compose the training set (k successes + 2k failures per grasp type, seeded; the "
-            "paper's k was 20) from collected trials, fit the voxel PCA, one classifier + GMM "
-            "prior per grasp type and the type-free model, save them as one model file and print "
+            "Compose the training set (k successes + failure-ratio x k failures per grasp type, "
+            "seeded; the paper's set: k = 20, ratio 2) from collected trials, fit the voxel PCA, "
+            "one classifier + GMM prior per grasp type and the type-free model, save them as one "
+            "model file and print "
             "the held-out classifier tables (accuracy with its 95 % interval, F1, ROC-AUC, the "
             "trivial baseline) next to the paper's numbers."
         ),
@@ -158,7 +160,7 @@ def _add_train(subparsers: Any) -> None:
         "--k",
         type=int,
         default=200,
-        help="successes per type (failures: 2k) [200; the paper's real-robot budget was 20]",
+        help="successes per type [200; the paper's real-robot budget was 20]",
     )
     p.add_argument(
         "--cv",
@@ -166,6 +168,12 @@ def _add_train(subparsers: Any) -> None:
         default="both",
         help="held-out evaluation: the paper's leave-one-out, a k-fold holding out whole "
         "objects, or both [both]",
+    )
+    p.add_argument(
+        "--failure-ratio",
+        type=int,
+        default=1,
+        help="failures per success in the training set [1: balanced; the paper's was 2]",
     )
     p.add_argument(
         "--prior-on",
@@ -209,7 +217,9 @@ def _train(args: argparse.Namespace) -> int:
     from grasp_type_bench.learning.serialization import save_models
     from grasp_type_bench.learning.training import train_models
 
-    config = GraspModelConfig(k=args.k, prior_on=args.prior_on, seed=args.seed)
+    config = GraspModelConfig(
+        k=args.k, failure_ratio=args.failure_ratio, prior_on=args.prior_on, seed=args.seed
+    )
     dataset = load_dataset(args.data)
     models = train_models(dataset, config)  # carries the data's execution protocol, if any
     executed_under = _execution_protocol_of(args.data)
@@ -223,7 +233,8 @@ def _train(args: argparse.Namespace) -> int:
     path = save_models(models, args.out)
     print(
         f"trained on {len(training_set)} of {len(dataset)} grasps from {args.data} "
-        f"(k = {config.k}, prior on {config.prior_on}, seed {config.seed}, "
+        f"(k = {config.k}, failure ratio {config.failure_ratio}, prior on {config.prior_on}, "
+        f"seed {config.seed}, "
         f"features from {'voxel PCA' if models.pca is not None else 'stored features'}, "
         f"protocol hash {models.protocol_hash or '(unknown)'!s})"
     )
