@@ -1,13 +1,21 @@
 """Execution backends: run chunks of trial tasks and yield their results as they arrive.
 
 * ``"serial"``: in this process, one chunk after another (debugging, profiling).
-* ``"local"``: a :class:`concurrent.futures.ProcessPoolExecutor` on the ``spawn`` context, each
-  worker with one thread per math library (:data:`THREAD_ENV`).
+* ``"local"``: worker processes on the ``spawn`` context, each with one thread per math library
+  (:data:`THREAD_ENV`), dying with their parent (:func:`~._worker.die_with_parent`). The parent
+  hands out chunks one at a time with object affinity (:class:`~.scheduler.AffinityScheduler`:
+  each worker builds only the scenes of the objects it runs) and receives every record as soon
+  as its trial ends, over one pipe per worker.
 * ``"ray"``: Ray tasks (``num_cpus=1`` each) on the cluster at ``address`` or a local one; an
   already initialised Ray session is used as is.
 
-Every backend calls the same :func:`run_chunk`, so the records do not depend on the backend.
-The caller (the runner) writes results; backends never touch the store.
+Every backend runs the same trial function on the same tasks, so the records do not depend on the
+backend. An optional *prepare* phase (one task per object: load it, decomposing its mesh on first
+use) runs on the same workers before any trial. The caller (the runner) writes results; backends
+never touch the store.
+
+Each yielded event is ``{"phase": "prepare" | "trial", "records": [dicts], "error": None or
+{"task", "traceback"}, "worker": id}``.
 """
 
 from __future__ import annotations
@@ -16,21 +24,30 @@ import contextlib
 import difflib
 import multiprocessing
 import os
+from collections import deque
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
+from multiprocessing.connection import wait
 from typing import Any
 
-from grasp_type_bench.bench._worker import THREAD_ENV, TrialFn, init_worker, run_chunk
+from grasp_type_bench.bench._worker import THREAD_ENV, TrialFn, run_chunk, worker_main
 from grasp_type_bench.bench.errors import BenchmarkRunError
+from grasp_type_bench.bench.scheduler import AffinityScheduler
 from grasp_type_bench.errors import ConfigError
 
-__all__ = ["BACKENDS", "THREAD_ENV", "default_workers", "iter_chunk_results"]
+__all__ = ["BACKENDS", "THREAD_ENV", "Prepare", "default_workers", "iter_chunk_results"]
 
 #: Names accepted by ``run_benchmark(backend=...)`` and ``--backend``.
 BACKENDS: tuple[str, ...] = ("local", "ray", "serial")
 
 Chunk = Sequence[Mapping[str, Any]]
+#: A prepare phase: the function ``"module:function"`` and its tasks (one per object).
+Prepare = tuple[str, Sequence[Mapping[str, Any]]]
+#: How long the parent waits for a message before it checks that every worker lives [s].
+_POLL_S = 1.0
+_DIED = (
+    "a benchmark worker process died (killed, out of memory or a crash in native code{detail}); "
+    "finished trials are stored and a rerun resumes"
+)
 
 
 def default_workers() -> int:
@@ -47,10 +64,11 @@ def iter_chunk_results(
     trial_fn: str | TrialFn,
     workers: int | None = None,
     address: str | None = None,
+    prepare: Prepare | None = None,
 ) -> Iterator[dict[str, Any]]:
-    """Run every chunk on ``backend``; yield each chunk's result dict as it completes.
+    """Run every chunk on ``backend``; yield events (module docstring) as results arrive.
 
-    Closing the iterator early (the runner does on an error) cancels chunks not yet started.
+    Closing the iterator early (the runner does on an error) stops the workers.
 
     Args:
         backend: One of :data:`BACKENDS`.
@@ -58,6 +76,7 @@ def iter_chunk_results(
         trial_fn: A picklable callable or ``"module:function"``.
         workers: Worker processes for ``"local"`` (default: :func:`default_workers`).
         address: Ray cluster address for ``"ray"`` (default: start a local one).
+        prepare: Tasks to run, each alone, before any chunk (see the module docstring).
     """
     if backend not in BACKENDS:
         close = difflib.get_close_matches(str(backend), BACKENDS, n=1)
@@ -66,10 +85,29 @@ def iter_chunk_results(
     if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
         raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
     if backend == "serial":
-        return (run_chunk(trial_fn, chunk) for chunk in chunks)
+        return _iter_serial(chunks, trial_fn, prepare)
     if backend == "local":
-        return _iter_local(chunks, trial_fn, workers or default_workers())
-    return _iter_ray(chunks, trial_fn, address)
+        return _iter_local(chunks, trial_fn, workers or default_workers(), prepare)
+    return _iter_ray(chunks, trial_fn, address, prepare)
+
+
+def _event(phase: str, result: Mapping[str, Any], worker: Any = 0) -> dict[str, Any]:
+    return {
+        "phase": phase,
+        "records": result["records"],
+        "error": result["error"],
+        "worker": worker,
+    }
+
+
+def _iter_serial(
+    chunks: Sequence[Chunk], trial_fn: str | TrialFn, prepare: Prepare | None
+) -> Iterator[dict[str, Any]]:
+    if prepare is not None:
+        for task in prepare[1]:
+            yield _event("prepare", run_chunk(prepare[0], [task]))
+    for chunk in chunks:
+        yield _event("trial", run_chunk(trial_fn, chunk))
 
 
 @contextlib.contextmanager
@@ -87,44 +125,117 @@ def _thread_env() -> Iterator[None]:
                 os.environ[key] = value
 
 
+class _LocalPool:
+    """Worker processes, one duplex pipe each; the parent decides what each runs next."""
+
+    def __init__(self, n_workers: int) -> None:
+        context = multiprocessing.get_context("spawn")
+        self.procs: dict[int, Any] = {}
+        self.conns: dict[int, Any] = {}
+        with _thread_env():
+            for wid in range(n_workers):
+                parent_end, child_end = context.Pipe(duplex=True)
+                proc = context.Process(
+                    target=worker_main,
+                    args=(child_end, os.getpid()),
+                    name=f"grasp-type-bench-worker-{wid}",
+                    daemon=True,
+                )
+                proc.start()
+                child_end.close()  # the parent sees EOF when the worker dies
+                self.procs[wid], self.conns[wid] = proc, parent_end
+
+    def receive(self) -> list[tuple[int, tuple[Any, ...]]]:
+        """Messages of the workers that sent one; raises if a worker died."""
+        if not self.conns:
+            return []
+        by_conn = {conn: wid for wid, conn in self.conns.items()}
+        ready = wait(list(by_conn), timeout=_POLL_S)
+        if not ready:
+            for wid in self.conns:
+                code = self.procs[wid].exitcode
+                if code is not None:
+                    raise BenchmarkRunError(_DIED.format(detail=f": exit code {code}"))
+            return []
+        out = []
+        for conn in ready:
+            wid = by_conn[conn]  # type: ignore[index]
+            try:
+                out.append((wid, conn.recv()))  # type: ignore[union-attr]
+            except (EOFError, OSError):
+                self.procs[wid].join(timeout=5)
+                code = self.procs[wid].exitcode
+                raise BenchmarkRunError(_DIED.format(detail=f": exit code {code}")) from None
+        return out
+
+    def send(self, wid: int, message: Any) -> None:
+        self.conns[wid].send(message)
+        if message is None:  # stopped: no more messages expected from it
+            self.conns.pop(wid).close()
+
+    def close(self) -> None:
+        for wid in list(self.conns):
+            with contextlib.suppress(OSError, ValueError):
+                self.send(wid, None)
+        for proc in self.procs.values():
+            proc.join(timeout=5)
+            if proc.exitcode is None:
+                proc.kill()
+                proc.join(timeout=5)
+
+
 def _iter_local(
-    chunks: Sequence[Chunk], trial_fn: str | TrialFn, workers: int
+    chunks: Sequence[Chunk], trial_fn: str | TrialFn, workers: int, prepare: Prepare | None
 ) -> Iterator[dict[str, Any]]:
-    if not chunks:
+    prep_fn, prep_tasks = prepare if prepare is not None else ("", ())
+    n_workers = min(workers, max(len(chunks), len(prep_tasks)))
+    if n_workers < 1:
         return
-    context = multiprocessing.get_context("spawn")
-    with _thread_env():
-        pool = ProcessPoolExecutor(
-            max_workers=min(workers, len(chunks)), mp_context=context, initializer=init_worker
-        )
-        pending: set[Future[dict[str, Any]]] = {
-            pool.submit(run_chunk, trial_fn, list(chunk)) for chunk in chunks
-        }
+    pool = _LocalPool(n_workers)
+    prep_queue = deque([task] for task in prep_tasks)
+    prep_running: set[int] = set()
+    waiting: list[int] = []  # workers done with preparing while others still prepare
+    scheduler = AffinityScheduler(chunks)
+    phase: dict[int, str] = {}
+
+    def assign(wid: int) -> None:
+        prep_running.discard(wid)
+        if prep_queue:
+            prep_running.add(wid)
+            phase[wid] = "prepare"
+            pool.send(wid, (prep_fn, prep_queue.popleft()))
+            return
+        if prep_running:  # trials start once every object is prepared
+            waiting.append(wid)
+            return
+        for w in [*waiting, wid]:
+            chunk = scheduler.next_chunk(w)
+            phase[w] = "trial"
+            pool.send(w, None if chunk is None else (trial_fn, list(chunk)))
+        waiting.clear()
+
     try:
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            broken: BaseException | None = None
-            for future in done:  # every finished chunk is handed over before a failure
-                exc = future.exception()
-                if exc is None:
-                    yield future.result()
-                elif isinstance(exc, BrokenProcessPool):
-                    broken = exc
+        while pool.conns:
+            for wid, message in pool.receive():
+                if message[0] == "ready":
+                    assign(wid)
+                elif message[0] == "record":
+                    yield {
+                        "phase": phase[wid],
+                        "records": [message[1]],
+                        "error": None,
+                        "worker": wid,
+                    }
                 else:
-                    raise exc
-            if broken is not None:
-                raise BenchmarkRunError(
-                    "a benchmark worker process died (killed, out of memory or a crash in "
-                    f"native code: {broken}); finished trials are stored and a rerun resumes"
-                ) from broken
+                    yield {"phase": phase[wid], "records": [], "error": message[1], "worker": wid}
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        pool.close()
 
 
 def _iter_ray(
-    chunks: Sequence[Chunk], trial_fn: str | TrialFn, address: str | None
+    chunks: Sequence[Chunk], trial_fn: str | TrialFn, address: str | None, prepare: Prepare | None
 ) -> Iterator[dict[str, Any]]:
-    if not chunks:  # nothing to do: do not start a cluster
+    if not chunks and prepare is None:  # nothing to do: do not start a cluster
         return
     try:
         import ray
@@ -137,18 +248,24 @@ def _iter_ray(
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
         started = True
     remote = ray.remote(num_cpus=1)(run_chunk).options(runtime_env={"env_vars": dict(THREAD_ENV)})
-    pending = [remote.remote(trial_fn, list(chunk)) for chunk in chunks]
+    pending: list[Any] = []
     try:
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            for ref in done:
-                try:
-                    result = ray.get(ref)
-                except (ray.exceptions.WorkerCrashedError, ray.exceptions.NodeDiedError) as exc:
-                    raise BenchmarkRunError(
-                        f"a Ray worker died ({exc}); finished trials are stored and a rerun resumes"
-                    ) from exc
-                yield result
+        phases = [("trial", trial_fn, [list(c) for c in chunks])]
+        if prepare is not None:
+            phases.insert(0, ("prepare", prepare[0], [[t] for t in prepare[1]]))
+        for phase, fn, batches in phases:
+            pending = [remote.remote(fn, batch) for batch in batches]
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    try:
+                        result = ray.get(ref)
+                    except (ray.exceptions.WorkerCrashedError, ray.exceptions.NodeDiedError) as exc:
+                        raise BenchmarkRunError(
+                            f"a Ray worker died ({exc}); finished trials are stored and a rerun "
+                            "resumes"
+                        ) from exc
+                    yield _event(phase, result)
     finally:
         for ref in pending:
             ray.cancel(ref)

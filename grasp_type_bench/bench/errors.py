@@ -6,6 +6,7 @@ from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
 
 __all__ = [
     "BenchmarkRunError",
+    "PlannerChangedError",
     "ProtocolMismatchError",
     "RecordSchemaError",
     "ResultsNotFoundError",
@@ -24,6 +25,11 @@ class UnknownProtocolError(ConfigError, KeyError):
 
 class ProtocolMismatchError(ConfigError):
     """A results directory holds results of another protocol; they are refused, not merged."""
+
+
+class PlannerChangedError(ProtocolMismatchError):
+    """A results directory holds a planner's trials under another identity (version, package,
+    model or keyword arguments); they are neither reused nor mixed with the new ones."""
 
 
 class RecordSchemaError(GraspTypeBenchError, ValueError):

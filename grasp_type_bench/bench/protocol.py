@@ -319,3 +319,22 @@ SMOKE = register_protocol(
         base_seed=7,
     )
 )
+
+# The larger protocols are derived from the paper protocol object, so every change to it (objects,
+# camera, trial settings, version) carries over; only the names, the pose count or the object set
+# and the env differ. Their hashes differ from the paper's through those fields.
+
+#: The paper's 8 objects × 25 poses (200 trials per planner and type): rows that separate planners.
+#: At n = 200 a 32.5 % row spans Wilson [26.4, 39.3] %, against [20.1, 48.0] % at n = 40.
+PAPER_LARGE = register_protocol(dataclasses.replace(PAPER, name="paper-large", poses_per_object=25))
+#: ``paper-large`` with the floating hand (``GraspTypeFloating-v0``): no arm, no reachability.
+PAPER_LARGE_FLOATING = register_protocol(
+    dataclasses.replace(PAPER_LARGE, name="paper-large-floating", env_id="GraspTypeFloating-v0")
+)
+#: Generalisation: every YCB object with a mesh in the data root (object set ``ycb-all``,
+#: resolved at run time; ``grasp_type_bench.bench.object_sets``) × the paper's 5 poses.
+YCB_ALL = register_protocol(dataclasses.replace(PAPER, name="ycb-all", object_set="ycb-all"))
+#: ``ycb-all`` with the floating hand.
+YCB_ALL_FLOATING = register_protocol(
+    dataclasses.replace(YCB_ALL, name="ycb-all-floating", env_id="GraspTypeFloating-v0")
+)

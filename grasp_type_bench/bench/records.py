@@ -1,7 +1,13 @@
 """The trial record: one JSON line per benchmark trial, the source of truth for every table.
 
 Tables and plots are recomputed from these records, never from stored averages. The unique key of
-a trial is ``(planner, requested_type, object_id, pose_index, trial_index)``.
+a trial is ``(planner, requested_type, object_id, pose_index, trial_index)``; the planner's
+identity (:mod:`.identity`: version, package version, model hash, keyword arguments) is stored
+with it, and a results directory holds one identity per planner name.
+
+Schema versions: 2 (current) adds ``planner_identity``; records of schema 1 (no identity) are
+still read (``planner_identity`` is None) so old results keep their reports, but no run appends
+to a directory holding them without setting them aside first (``rerun_changed``).
 """
 
 from __future__ import annotations
@@ -26,14 +32,17 @@ __all__ = [
     "FAILURE_REASONS",
     "NONDETERMINISTIC_FIELDS",
     "PROVENANCE_KEYS",
+    "READABLE_SCHEMA_VERSIONS",
     "RECORD_SCHEMA_VERSION",
     "TrialKey",
     "TrialRecord",
     "collect_provenance",
 ]
 
-#: Version of the record layout below; readers refuse records of another version.
-RECORD_SCHEMA_VERSION = 1
+#: Version of the record layout below (written by this version).
+RECORD_SCHEMA_VERSION = 2
+#: Versions readers accept: 1 (no ``planner_identity``) and 2.
+READABLE_SCHEMA_VERSIONS: tuple[int, ...] = (1, 2)
 
 #: The env's closed list of failure reasons; ``"none"`` exactly when the trial succeeded.
 FAILURE_REASONS: tuple[str, ...] = (
@@ -104,6 +113,9 @@ class TrialRecord:
         score: The planner's own score of its plan (e.g. success probability), or None.
         diagnostics: Free JSON-serialisable details.
         provenance: Versions and hashes, keys :data:`PROVENANCE_KEYS`.
+        planner_identity: :meth:`PlannerIdentity.to_dict` of the planner that ran the trial
+            (``digest``, ``version``, ``package_version``, ``model_sha256``, ``kwargs``); None
+            only in records of schema 1.
     """
 
     schema_version: int
@@ -130,10 +142,12 @@ class TrialRecord:
     score: float | None
     diagnostics: dict[str, Any]
     provenance: dict[str, Any]
+    planner_identity: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
-        if self.schema_version != RECORD_SCHEMA_VERSION:
+        if self.schema_version not in READABLE_SCHEMA_VERSIONS:
             raise _fail("schema_version", self.schema_version, str(RECORD_SCHEMA_VERSION))
+        self._check_identity()
         for name in ("protocol_name", "protocol_hash", "planner", "planner_version", "object_id"):
             if not isinstance(getattr(self, name), str) or not getattr(self, name):
                 raise _fail(name, getattr(self, name), "a non-empty string")
@@ -156,6 +170,32 @@ class TrialRecord:
         if not isinstance(self.diagnostics, dict):
             raise _fail("diagnostics", self.diagnostics, "a dict")
         self._check_provenance()
+
+    def _check_identity(self) -> None:
+        if self.schema_version == 1:
+            if self.planner_identity is not None:
+                raise _fail("planner_identity", self.planner_identity, "absent in schema 1")
+            return
+        from grasp_type_bench.bench.identity import PlannerIdentity
+        from grasp_type_bench.errors import ConfigError
+
+        try:
+            identity = PlannerIdentity.from_dict(self.planner_identity)  # type: ignore[arg-type]
+        except ConfigError as exc:
+            raise _fail("planner_identity", self.planner_identity, str(exc)) from None
+        if identity.planner != self.planner or identity.version != self.planner_version:
+            raise _fail(
+                "planner_identity",
+                {"planner": identity.planner, "version": identity.version},
+                f"the record's planner {self.planner!r} and planner_version "
+                f"{self.planner_version!r}",
+            )
+        object.__setattr__(self, "planner_identity", identity.to_dict())
+
+    @property
+    def identity_digest(self) -> str | None:
+        """The planner identity's digest (None for schema-1 records)."""
+        return None if self.planner_identity is None else str(self.planner_identity["digest"])
 
     def _check_types_and_flags(self) -> None:
         if self.requested_type not in GRASP_TYPE_LABELS:
@@ -206,8 +246,11 @@ class TrialRecord:
         )
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of every field."""
-        return dataclasses.asdict(self)
+        """JSON-ready dict of every field (schema 1: without ``planner_identity``, as read)."""
+        out = dataclasses.asdict(self)
+        if self.schema_version == 1:
+            out.pop("planner_identity")
+        return out
 
     def comparable_dict(self) -> dict[str, Any]:
         """:meth:`to_dict` without the measured durations (:data:`NONDETERMINISTIC_FIELDS`)."""
@@ -223,12 +266,17 @@ class TrialRecord:
             raise RecordSchemaError(
                 f"a trial record must be a JSON object, got {type(data).__name__}"
             )
-        if data.get("schema_version") != RECORD_SCHEMA_VERSION:
+        version = data.get("schema_version")
+        if version not in READABLE_SCHEMA_VERSIONS:
+            readable = " and ".join(map(str, READABLE_SCHEMA_VERSIONS))
             raise RecordSchemaError(
-                f"trial record schema_version {data.get('schema_version')!r} is not supported; "
-                f"this version of grasp-type-bench reads schema_version {RECORD_SCHEMA_VERSION}"
+                f"trial record schema_version {version!r} is not supported; this version of "
+                f"grasp-type-bench reads schema_version {readable} (a newer version wrote it: "
+                "upgrade grasp-type-bench)"
             )
         names = [f.name for f in dataclasses.fields(cls)]
+        if version == 1:
+            names.remove("planner_identity")
         missing = [n for n in names if n not in data]
         unknown = sorted(set(data) - set(names))
         if missing or unknown:
@@ -238,6 +286,7 @@ class TrialRecord:
         return cls(**{n: data[n] for n in names})
 
 
+@functools.cache
 def _dist_version(name: str) -> str | None:
     try:
         return importlib.metadata.version(name)
@@ -280,6 +329,17 @@ def collect_provenance(
         physics_protocol: Name or hash of the physics protocol the trial ran under.
         asset_hashes: SHA-256 of every asset the trial loaded, by asset name.
     """
+    return {
+        **_static_provenance(),
+        "asset_hashes": dict(asset_hashes or {}),
+        "physics_protocol": physics_protocol,
+    }
+
+
+@functools.cache
+def _static_provenance() -> dict[str, Any]:
+    """The parts of provenance that do not change within a process (looked up once: the
+    distribution look-ups scan ``sys.path``, ~50 ms a record)."""
     from grasp_type_bench import __version__
 
     return {
@@ -289,6 +349,4 @@ def collect_provenance(
         "git_revision": _git_revision(),
         "python_version": platform.python_version(),
         "platform": f"{sys.platform}-{platform.machine()}",
-        "asset_hashes": dict(asset_hashes or {}),
-        "physics_protocol": physics_protocol,
     }

@@ -2,9 +2,14 @@
 
 A *task* is the JSON-serialisable dict a trial function receives (:func:`make_task`). Tasks of
 the same ``(object_id, pose_index)`` are grouped into one chunk that runs in one worker, so the
-trial function can render that pose's observation once and reuse it for every planner and type
-(a per-worker cache in the trial function). Results are written by this process, one fsync'd line
-per trial, as chunks finish; an interrupted run resumes by skipping the keys already stored.
+trial function renders and perceives that pose once for every planner and type (a per-worker
+cache in the trial function). Before enumerating, the runner computes every planner's identity
+(:mod:`.identity`), which goes into each task and record; a results directory holding a planner's
+trials under another identity is refused before any work (or, with ``rerun_changed``, those
+trials are set aside and run again). With the real trial function, dataset meshes are prepared
+(decomposed on first use) on the workers before the trials (:mod:`.prepare`). Results are written
+by this process, one fsync'd line per trial, as trials finish; an interrupted run resumes by
+skipping the keys already stored.
 """
 
 from __future__ import annotations
@@ -12,13 +17,15 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from grasp_type_bench.bench._worker import TrialFn, resolve_trial_fn
 from grasp_type_bench.bench.backends import default_workers, iter_chunk_results
 from grasp_type_bench.bench.errors import BenchmarkRunError, RecordSchemaError
+from grasp_type_bench.bench.identity import PlannerIdentity, identity_fn_for
+from grasp_type_bench.bench.progress import RunProgress
 from grasp_type_bench.bench.protocol import BenchmarkProtocol, get_protocol
 from grasp_type_bench.bench.records import TrialKey, TrialRecord
 from grasp_type_bench.bench.store import ResultStore
@@ -39,10 +46,11 @@ __all__ = [
 
 #: The real trial: renders, plans and executes in the env (written by the env stage).
 DEFAULT_TRIAL_FN = "grasp_type_bench.bench.trial:run_trial"
-#: Resolves a protocol's ``object_set`` name to object ids.
-DEFAULT_OBJECT_RESOLVER = "grasp_type_bench.objects:object_set"
-#: Version of the task dict layout.
-TASK_VERSION = 1
+#: Resolves a protocol's ``object_set`` name to object ids (the objects stage's sets plus the
+#: benchmark's run-time sets such as ``ycb-all``).
+DEFAULT_OBJECT_RESOLVER = "grasp_type_bench.bench.object_sets:resolve_object_set"
+#: Version of the task dict layout (2: ``planner_identity``).
+TASK_VERSION = 2
 
 ObjectResolver = Callable[[str], Sequence[str]]
 
@@ -60,6 +68,9 @@ class RunSummary:
         n_run: Trials run and stored by this run.
         recovered_torn_bytes: Bytes of a torn last line dropped on opening (0 when clean).
         wall_time_s: Duration of the run [s].
+        identities: The identity of every planner run.
+        superseded: Trials set aside per planner (``rerun_changed``).
+        prepared: Objects loaded in the prepare phase, with ``"hit"`` or ``"miss"`` (decomposed).
     """
 
     out_dir: Path
@@ -70,6 +81,9 @@ class RunSummary:
     n_run: int
     recovered_torn_bytes: int
     wall_time_s: float
+    identities: dict[str, PlannerIdentity] = field(default_factory=dict)
+    superseded: dict[str, int] = field(default_factory=dict)
+    prepared: dict[str, str] = field(default_factory=dict)
 
 
 def resolve_object_ids(
@@ -96,14 +110,20 @@ def make_task(
     pose_index: int,
     trial_index: int,
     planner_kwargs: Mapping[str, Any] | None = None,
+    planner_identity: PlannerIdentity | None = None,
 ) -> dict[str, Any]:
-    """The task dict of one trial (JSON-serialisable; the trial function's only input)."""
+    """The task dict of one trial (JSON-serialisable; the trial function's only input).
+
+    ``planner_identity`` is the runner's; without one (``None`` in the task) the trial function
+    records the identity of the planner it builds.
+    """
     return {
         "task_version": TASK_VERSION,
         "protocol": protocol.to_dict(),
         "protocol_hash": protocol.hash(),
         "planner": planner,
         "planner_kwargs": dict(planner_kwargs or {}),
+        "planner_identity": None if planner_identity is None else planner_identity.to_dict(),
         "requested_type": requested_type,
         "object_id": object_id,
         "pose_index": pose_index,
@@ -129,8 +149,12 @@ def enumerate_tasks(
     planners: Sequence[str],
     object_ids: Sequence[str],
     planner_kwargs: Mapping[str, Mapping[str, Any]] | None = None,
+    identities: Mapping[str, PlannerIdentity] | None = None,
 ) -> list[dict[str, Any]]:
-    """Every trial of ``planners`` on ``object_ids``: object, pose, planner, type, repeat order."""
+    """Every trial of ``planners`` on ``object_ids``: object, pose, planner, type, repeat order.
+
+    ``identities`` (by planner name): see :func:`make_task`.
+    """
     if not planners or len(set(planners)) != len(planners):
         raise ConfigError(f"planners must be distinct names, got {list(planners)!r}")
     unknown = sorted(set(planner_kwargs or {}) - set(planners))
@@ -139,8 +163,9 @@ def enumerate_tasks(
             f"planner_kwargs for planners not run: {unknown}; running {list(planners)}"
         )
     kwargs = planner_kwargs or {}
+    ids = identities or {}
     return [
-        make_task(protocol, planner, gtype, obj, pose, trial, kwargs.get(planner))
+        make_task(protocol, planner, gtype, obj, pose, trial, kwargs.get(planner), ids.get(planner))
         for obj in object_ids
         for pose in range(protocol.poses_per_object)
         for planner in planners
@@ -179,6 +204,8 @@ def _checked_record(data: Mapping[str, Any], task: Mapping[str, Any]) -> TrialRe
             f"the trial function returned a bad record for {task_key(task)}: {exc}"
         ) from None
     expected = {k: task[k] for k in ("protocol_hash", "pose_seed", "planner_seed")}
+    if task.get("planner_identity") is not None:
+        expected["identity_digest"] = task["planner_identity"]["digest"]
     got = {k: getattr(record, k) for k in expected}
     if record.key != task_key(task) or got != expected:
         raise BenchmarkRunError(
@@ -201,6 +228,7 @@ def run_benchmark(
     planner_kwargs: Mapping[str, Mapping[str, Any]] | None = None,
     address: str | None = None,
     object_resolver: ObjectResolver | str | None = None,
+    rerun_changed: bool = False,
 ) -> RunSummary:
     """Run (or resume) a benchmark into ``out_dir``.
 
@@ -212,14 +240,22 @@ def run_benchmark(
         workers: Worker processes for ``"local"`` (default: the usable CPUs).
         trial_fn: Task dict -> record dict; a picklable callable or ``"module:function"``
             (default :data:`DEFAULT_TRIAL_FN`, imported lazily in the workers).
-        progress: Show a tqdm bar (trials/s, ETA) on stderr. Off in library use.
+        progress: Show progress bars (prepare phase; trials with rate and ETA) on stderr. Off
+            in library use.
         objects: Run only these of the protocol's objects (others stay gaps in reports).
         planner_kwargs: Keyword arguments per planner name, passed in the task.
         address: Ray cluster address (``backend="ray"``).
         object_resolver: Resolves ``protocol.object_set`` (default :data:`DEFAULT_OBJECT_RESOLVER`).
+        rerun_changed: When ``out_dir`` holds a planner's trials under another identity (version,
+            package, model, kwargs), move them to ``superseded.jsonl`` and run those rows again,
+            instead of refusing.
 
     Raises:
         ProtocolMismatchError: ``out_dir`` holds another protocol's results.
+        PlannerChangedError: ``out_dir`` holds a planner's trials under another identity (and
+            ``rerun_changed`` is off); the message names what changed.
+        UnknownPlannerError, ConfigError: A planner name or its keyword arguments are invalid
+            (checked before any work, by building each planner once).
         BenchmarkRunError: The trial function raised or returned a bad record; every trial that
             finished before is stored.
     """
@@ -227,23 +263,37 @@ def run_benchmark(
     proto = get_protocol(protocol) if isinstance(protocol, str) else protocol
     object_ids = resolve_object_ids(proto, object_resolver)
     selected = _select_objects(object_ids, objects)
-    tasks = enumerate_tasks(proto, planners, selected, planner_kwargs)
-    with ResultStore.open(out_dir, proto, object_ids) as store:
+    kwargs = planner_kwargs or {}
+    enumerate_tasks(proto, planners, selected[:1], planner_kwargs)  # names and kwargs keys first
+    identity_fn = identity_fn_for(None if trial_fn in (None, DEFAULT_TRIAL_FN) else trial_fn)
+    identities = {p: identity_fn(p, dict(kwargs.get(p) or {})) for p in planners}
+    tasks = enumerate_tasks(proto, planners, selected, planner_kwargs, identities)
+    with ResultStore.open(out_dir, proto, object_ids, identities, rerun_changed) as store:
         done = store.done_keys
         todo = [t for t in tasks if task_key(t) not in done]
         n_workers = 1 if backend == "serial" else (workers or default_workers())
         chunks = group_tasks(todo, min_chunks=n_workers)
         fn = trial_fn if trial_fn is not None else DEFAULT_TRIAL_FN
-        n_run = _execute(store, chunks, fn, backend, workers, address, progress, len(todo))
+        prepare = None
+        if todo and fn == DEFAULT_TRIAL_FN:
+            from grasp_type_bench.bench.prepare import PREPARE_FN, prepare_tasks
+
+            prep = prepare_tasks(sorted({str(t["object_id"]) for t in todo}, key=selected.index))
+            prepare = (PREPARE_FN, prep) if prep else None
+        run = _Execution(store, progress, min(n_workers, max(1, len(chunks))))
+        run.execute(backend, chunks, fn, workers, address, prepare)
         summary = RunSummary(
             out_dir=Path(out_dir),
             results_path=store.path,
             protocol_hash=proto.hash(),
             n_tasks=len(tasks),
             n_skipped=len(tasks) - len(todo),
-            n_run=n_run,
+            n_run=run.n_run,
             recovered_torn_bytes=store.recovered_torn_bytes,
             wall_time_s=time.perf_counter() - start,
+            identities=identities,
+            superseded=dict(store.superseded),
+            prepared=run.prepared,
         )
     return summary
 
@@ -257,43 +307,82 @@ def _select_objects(object_ids: Sequence[str], objects: Sequence[str] | None) ->
     return [o for o in object_ids if o in set(objects)]
 
 
-def _execute(
-    store: ResultStore,
-    chunks: list[list[Mapping[str, Any]]],
-    trial_fn: TrialFn | str,
-    backend: str,
-    workers: int | None,
-    address: str | None,
-    progress: bool,
-    total: int,
-) -> int:
-    from tqdm import tqdm
+_KEY_FIELDS = ("planner", "requested_type", "object_id", "pose_index", "trial_index")
 
-    by_key = {task_key(t): t for chunk in chunks for t in chunk}
-    n_run = 0
-    results = iter_chunk_results(backend, chunks, trial_fn, workers=workers, address=address)
-    with tqdm(total=total, unit="trial", disable=not progress, dynamic_ncols=True) as bar:
+
+class _Execution:
+    """Consumes a backend's events: stores records, shows progress, stops on the first error."""
+
+    def __init__(self, store: ResultStore, progress: bool, n_workers: int) -> None:
+        self.store = store
+        self.progress = progress
+        self.n_workers = n_workers
+        self.n_run = 0
+        self.prepared: dict[str, str] = {}
+
+    def execute(
+        self,
+        backend: str,
+        chunks: list[list[Mapping[str, Any]]],
+        trial_fn: TrialFn | str,
+        workers: int | None,
+        address: str | None,
+        prepare: Any,
+    ) -> None:
+        by_key = {task_key(t): t for chunk in chunks for t in chunk}
+        total = len(by_key)
+        events = iter_chunk_results(
+            backend, chunks, trial_fn, workers=workers, address=address, prepare=prepare
+        )
+        n_prep = len(prepare[1]) if prepare else 0
+        prep_bar = RunProgress(
+            n_prep,
+            f"preparing {n_prep} meshes (convex decomposition on first use, ~20 s each, cached)",
+            "mesh",
+            warmup=self.n_workers,
+            enabled=self.progress and n_prep > 0,
+        )
+        bar: RunProgress | None = None
         try:
-            for result in results:
-                for data in result["records"]:
-                    fields = ("planner", "requested_type", "object_id", "pose_index", "trial_index")
-                    key = tuple(data.get(f) for f in fields)
-                    task = by_key.get(key)
-                    if task is None:
-                        raise BenchmarkRunError(
-                            f"the trial function returned a record for an unknown trial {key}"
-                        )
-                    store.append(_checked_record(data, task))
-                    n_run += 1
-                    bar.update(1)
-                if result["error"] is not None:
-                    err = result["error"]
-                    raise BenchmarkRunError(
-                        f"trial {err['task']} raised; {n_run} finished trials are stored in "
-                        f"{store.path} and a rerun resumes after them.\n{err['traceback']}"
-                    )
+            for event in events:
+                if event["phase"] == "prepare":
+                    for data in event["records"]:
+                        self.prepared[str(data["object_id"])] = str(data.get("cache", ""))
+                        prep_bar.update(1)
+                else:
+                    if bar is None:
+                        prep_bar.close()
+                        bar = RunProgress(total, "trials", "trial", self.n_workers, self.progress)
+                    for data in event["records"]:
+                        self._store(data, by_key)
+                        bar.update(1)
+                if event["error"] is not None:
+                    self._raise(event)
         finally:
-            close = getattr(results, "close", None)
+            close = getattr(events, "close", None)
             if close is not None:
                 close()
-    return n_run
+            prep_bar.close()
+            if bar is not None:
+                bar.close()
+
+    def _store(self, data: Mapping[str, Any], by_key: Mapping[Any, Mapping[str, Any]]) -> None:
+        key = tuple(data.get(f) for f in _KEY_FIELDS)
+        task = by_key.get(key)
+        if task is None:
+            raise BenchmarkRunError(
+                f"the trial function returned a record for an unknown trial {key}"
+            )
+        self.store.append(_checked_record(data, task))
+        self.n_run += 1
+
+    def _raise(self, event: Mapping[str, Any]) -> None:
+        err = event["error"]
+        if event["phase"] == "prepare":
+            raise BenchmarkRunError(
+                f"preparing the objects failed (no trial has run):\n{err['traceback']}"
+            )
+        raise BenchmarkRunError(
+            f"trial {err['task']} raised; {self.n_run} finished trials are stored in "
+            f"{self.store.path} and a rerun resumes after them.\n{err['traceback']}"
+        )

@@ -7,9 +7,13 @@ file, fsync, rename); each record is appended with one ``write`` followed by ``f
 ``os.fsync``, so a crash loses at most the record being written. That record can leave a torn
 last line (no trailing newline): readers ignore it and a writer truncates it away before
 appending, so it is never duplicated nor merged with the next record. Damage anywhere else raises
-:class:`StoreCorruptError`. A directory holding another protocol's results is refused, and so is
-a record whose ``planner_version`` differs from that planner's stored records (results of a
-changed planner are not merged under the same name either).
+:class:`StoreCorruptError`. A directory holding another protocol's results is refused.
+
+A results file holds one planner identity (:mod:`.identity`) per planner name. Opening it for a
+run with planners whose identity differs from their stored trials' (another version, package
+version, model file or keyword arguments) raises :class:`PlannerChangedError` naming what changed
+and the fix; with ``rerun_changed`` the old trials are moved to ``superseded.jsonl`` instead (the
+results file is rewritten atomically) and the run does those rows again.
 """
 
 from __future__ import annotations
@@ -23,25 +27,36 @@ from pathlib import Path
 from typing import IO, Any
 
 from grasp_type_bench.bench.errors import (
+    PlannerChangedError,
     ProtocolMismatchError,
     RecordSchemaError,
     ResultsNotFoundError,
     StoreCorruptError,
     StoreLockedError,
 )
+from grasp_type_bench.bench.identity import PlannerIdentity, identity_differences
 from grasp_type_bench.bench.protocol import BenchmarkProtocol, canonical_json
-from grasp_type_bench.bench.records import TrialKey, TrialRecord
+from grasp_type_bench.bench.records import RECORD_SCHEMA_VERSION, TrialKey, TrialRecord
 
 try:  # POSIX advisory lock; other platforms run unlocked
     import fcntl
 except ImportError:  # pragma: no cover - Windows
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["RESULTS_FILE", "ResultSet", "ResultStore", "StoreHeader", "read_results"]
+__all__ = [
+    "RESULTS_FILE",
+    "SUPERSEDED_FILE",
+    "ResultSet",
+    "ResultStore",
+    "StoreHeader",
+    "read_results",
+]
 
 log = logging.getLogger(__name__)
 
 RESULTS_FILE = "results.jsonl"
+#: Trials set aside by ``rerun_changed`` (header line, then records; an archive, never read back).
+SUPERSEDED_FILE = "superseded.jsonl"
 _LOCK_FILE = ".results.lock"
 _HEADER_TYPE = "header"
 _HEADER_VERSION = 1
@@ -123,7 +138,7 @@ def _parse(path: Path) -> tuple[StoreHeader, list[TrialRecord], int, int]:
     header: StoreHeader | None = None
     records: list[TrialRecord] = []
     seen: dict[TrialKey, int] = {}
-    versions: dict[str, str] = {}
+    identities: dict[str, str | None] = {}
     for number, line in enumerate(lines, start=1):
         try:
             data = json.loads(line)
@@ -145,11 +160,12 @@ def _parse(path: Path) -> tuple[StoreHeader, list[TrialRecord], int, int]:
             raise StoreCorruptError(
                 f"{path} line {number} repeats trial {record.key} of line {seen[record.key]}"
             )
-        if versions.setdefault(record.planner, record.planner_version) != record.planner_version:
+        digest = record.identity_digest
+        if identities.setdefault(record.planner, digest) != digest:
             raise StoreCorruptError(
-                f"{path} line {number}: planner {record.planner!r} version "
-                f"{record.planner_version!r} differs from its earlier records' "
-                f"{versions[record.planner]!r}"
+                f"{path} line {number}: planner {record.planner!r} identity {digest} "
+                f"(version {record.planner_version!r}) differs from its earlier records' "
+                f"{identities[record.planner]}"
             )
         seen[record.key] = number
         records.append(record)
@@ -187,8 +203,9 @@ class ResultStore:
     path: Path
     header: StoreHeader
     recovered_torn_bytes: int = 0
+    superseded: dict[str, int] = field(default_factory=dict)
     _records: dict[TrialKey, TrialRecord] = field(default_factory=dict)
-    _versions: dict[str, str] = field(default_factory=dict)
+    _identities: dict[str, str | None] = field(default_factory=dict)
     _file: IO[bytes] | None = None
     _lock: IO[bytes] | None = None
 
@@ -198,20 +215,41 @@ class ResultStore:
         out_dir: str | os.PathLike[str],
         protocol: BenchmarkProtocol,
         object_ids: Sequence[str],
+        identities: Mapping[str, PlannerIdentity] | None = None,
+        rerun_changed: bool = False,
     ) -> ResultStore:
         """Open (creating if needed) ``out_dir`` for ``protocol``.
 
+        Args:
+            out_dir: The results directory.
+            protocol: The protocol of the run.
+            object_ids: The protocol's resolved objects.
+            identities: The identity of every planner this run will write; stored trials of
+                those planners under another identity are refused (or set aside).
+            rerun_changed: Move such trials to :data:`SUPERSEDED_FILE` (atomically rewriting
+                the results file) instead of refusing; the run then does them again.
+
         Raises:
             ProtocolMismatchError: The directory holds results of another protocol or object list.
+            PlannerChangedError: A planner's stored trials have another identity (the message
+                says what changed and how to go on).
             StoreLockedError: Another process has the directory open.
             StoreCorruptError: The file is damaged other than by a torn last line.
         """
         directory = Path(out_dir)
         directory.mkdir(parents=True, exist_ok=True)
         lock = _acquire_lock(directory)
+        store: ResultStore | None = None
         try:
             store = cls._open_locked(directory, StoreHeader(protocol, tuple(object_ids)))
+            changed = store._changed(identities or {})
+            if changed and not rerun_changed:
+                raise PlannerChangedError(store._changed_message(changed, identities or {}))
+            for planner in changed:
+                store._supersede(planner)
         except BaseException:
+            if store is not None:
+                store.close()
             lock.close()
             raise
         store._lock = lock
@@ -235,7 +273,7 @@ class ResultStore:
             os.truncate(path, cut)
         store = cls(path=path, header=header, recovered_torn_bytes=torn)
         store._records = {r.key: r for r in records}
-        store._versions = {r.planner: r.planner_version for r in records}
+        store._identities = {r.planner: r.identity_digest for r in records}
         store._file = open(path, "ab")  # noqa: SIM115 - held until close()
         if torn:
             os.fsync(store._file.fileno())
@@ -265,19 +303,91 @@ class ResultStore:
             raise StoreCorruptError(
                 f"{self.path} already holds trial {rec.key}; not appending twice"
             )
-        stored = self._versions.get(rec.planner, rec.planner_version)
-        if stored != rec.planner_version:
-            raise ProtocolMismatchError(
-                f"{self.path} holds results of planner {rec.planner!r} version {stored!r}; "
-                f"refusing a result of version {rec.planner_version!r}. Results of different "
-                "planner versions are never merged: use another output directory"
+        if rec.schema_version != RECORD_SCHEMA_VERSION:
+            raise StoreCorruptError(
+                f"{self.path}: refusing to append a schema-{rec.schema_version} record; "
+                f"writers write schema {RECORD_SCHEMA_VERSION}"
+            )
+        stored = self._identities.get(rec.planner, rec.identity_digest)
+        if stored != rec.identity_digest:
+            raise PlannerChangedError(
+                f"{self.path} holds results of planner {rec.planner!r} identity {stored}; "
+                f"refusing a result of identity {rec.identity_digest} (version "
+                f"{rec.planner_version!r}). Results of a changed planner are never merged with "
+                "the old ones: use another output directory, or rerun_changed"
             )
         self._file.write(canonical_json(rec.to_dict()).encode("utf-8") + b"\n")
         self._file.flush()
         os.fsync(self._file.fileno())
         self._records[rec.key] = rec
-        self._versions[rec.planner] = rec.planner_version
+        self._identities[rec.planner] = rec.identity_digest
         return rec
+
+    def _changed(self, identities: Mapping[str, PlannerIdentity]) -> list[str]:
+        """Planners of ``identities`` whose stored trials have another identity."""
+        return [
+            name
+            for name, identity in identities.items()
+            if name in self._identities and self._identities[name] != identity.digest
+        ]
+
+    def _changed_message(
+        self, changed: Sequence[str], identities: Mapping[str, PlannerIdentity]
+    ) -> str:
+        parts = []
+        for name in changed:
+            old = [r for r in self._records.values() if r.planner == name]
+            new = identities[name]
+            if old[0].planner_identity is None:
+                what = (
+                    f"{len(old)} trials of planner {name!r} without a recorded identity (schema-1 "
+                    f"records of version {old[0].planner_version!r}); this run's {name!r} is "
+                    f"{new.short} (version {new.version!r})"
+                )
+            else:
+                before = PlannerIdentity.from_dict(old[0].planner_identity)
+                diff = "; ".join(identity_differences(before, new))
+                what = (
+                    f"{len(old)} trials of planner {name!r} identity {before.short}; this run's "
+                    f"{name!r} is {new.short}: {diff}"
+                )
+            parts.append(what)
+        return (
+            f"{self.path} holds " + "; and ".join(parts) + ". Results of a changed planner are "
+            "never reused for it nor mixed with its new ones. Write into another directory "
+            f"(--out), or run again with --rerun-changed (Python: rerun_changed=True) to move the "
+            f"old trials to {self.path.with_name(SUPERSEDED_FILE)} and run those rows anew."
+        )
+
+    def _supersede(self, planner: str) -> None:
+        """Move every stored trial of ``planner`` to :data:`SUPERSEDED_FILE`, atomically."""
+        assert self._file is not None
+        old = [r for r in self._records.values() if r.planner == planner]
+        keep = [r for r in self._records.values() if r.planner != planner]
+        archive = self.path.with_name(SUPERSEDED_FILE)
+        lines = [canonical_json(r.to_dict()).encode("utf-8") + b"\n" for r in old]
+        if not archive.exists():
+            lines.insert(0, canonical_json(self.header.to_dict()).encode("utf-8") + b"\n")
+        with open(archive, "ab") as fh:  # first the archive, so no trial is ever lost
+            fh.write(b"".join(lines))
+            fh.flush()
+            os.fsync(fh.fileno())
+        tmp = self.path.with_name(f".{RESULTS_FILE}.supersede.{os.getpid()}.tmp")
+        with open(tmp, "wb") as fh:
+            fh.write(canonical_json(self.header.to_dict()).encode("utf-8") + b"\n")
+            fh.write(b"".join(canonical_json(r.to_dict()).encode("utf-8") + b"\n" for r in keep))
+            fh.flush()
+            os.fsync(fh.fileno())
+        self._file.close()
+        os.replace(tmp, self.path)
+        _fsync_dir(self.path.parent)
+        self._file = open(self.path, "ab")  # noqa: SIM115 - held until close()
+        self._records = {r.key: r for r in keep}
+        self._identities.pop(planner, None)
+        self.superseded[planner] = len(old)
+        log.warning(
+            "%s: moved %d trials of planner %r to %s", self.path, len(old), planner, archive
+        )
 
     def close(self) -> None:
         """Close the file and release the directory lock."""

@@ -11,6 +11,14 @@ mean nothing about grasping.
 * ``type_p``: probability that a lift has the requested type (default 0.8).
 * ``plan_fail_p``: probability of ``planning_failed`` (default 0.05).
 * ``delay_s``: sleep per trial [s], to make runs interruptible in tests (default 0).
+* ``privileged``: the planner sees the true outcome, like an oracle: it succeeds on every trial
+  whose ``(object, pose, type)`` it is shown (``lift_p`` then applies to those cells, drawn
+  without the planner's name), and its identity says ``privileged`` (default false).
+* ``version``: the synthetic planner's version string (default :data:`SYNTHETIC_PLANNER_VERSION`),
+  to exercise the planner-identity checks.
+
+Its planners are not registered: :func:`planner_identity` (which the runner finds in this
+module) gives their identity from the keyword arguments.
 """
 
 from __future__ import annotations
@@ -20,9 +28,10 @@ import time
 from collections.abc import Mapping
 from typing import Any
 
+from grasp_type_bench.bench.identity import PlannerIdentity
 from grasp_type_bench.bench.records import RECORD_SCHEMA_VERSION, collect_provenance
 
-__all__ = ["SYNTHETIC_PLANNER_VERSION", "synthetic_trial"]
+__all__ = ["SYNTHETIC_PLANNER_VERSION", "planner_identity", "synthetic_trial"]
 
 SYNTHETIC_PLANNER_VERSION = "synthetic-1"
 _NO_LIFT_REASONS = ("unreachable", "approach_collision", "no_contact", "lift_failed")
@@ -30,10 +39,19 @@ _NO_LIFT_REASONS = ("unreachable", "approach_collision", "no_contact", "lift_fai
 _SIM_TIME_S = 3.7
 
 
-def _uniform(task: Mapping[str, Any], tag: str) -> float:
-    text = "/".join(
-        str(task[k]) for k in ("pose_seed", "planner_seed", "planner", "requested_type")
+def planner_identity(name: str, kwargs: Mapping[str, Any]) -> PlannerIdentity:
+    """The identity of synthetic planner ``name`` with ``kwargs`` (version from ``version``)."""
+    from grasp_type_bench import __version__
+
+    version = str(kwargs.get("version", SYNTHETIC_PLANNER_VERSION))
+    return PlannerIdentity(
+        name, version, str(__version__), None, dict(kwargs), bool(kwargs.get("privileged", False))
     )
+
+
+def _uniform(task: Mapping[str, Any], tag: str, per_planner: bool = True) -> float:
+    keys = ("pose_seed", "planner_seed", "planner", "requested_type")
+    text = "/".join(str(task[k]) for k in keys if per_planner or k != "planner")
     digest = hashlib.sha256(f"{text}/{tag}".encode()).digest()
     return int.from_bytes(digest[:8], "big") / 2.0**64
 
@@ -47,7 +65,12 @@ def synthetic_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     requested = str(task["requested_type"])
     other = "power" if requested == "precision" else "precision"
     planned, executed, lift = requested, "none", False
-    if _uniform(task, "plan") < float(kwargs.get("plan_fail_p", 0.05)):
+    privileged = bool(kwargs.get("privileged", False))
+    if privileged:  # an oracle: the cell decides, not the planner
+        lift = _uniform(task, "cell", per_planner=False) < float(kwargs.get("lift_p", 0.7))
+        executed = requested if lift else "none"
+        reason = "none" if lift else "unreachable"
+    elif _uniform(task, "plan") < float(kwargs.get("plan_fail_p", 0.05)):
         planned, reason = "none", "planning_failed"
     elif _uniform(task, "lift") < float(kwargs.get("lift_p", 0.7)):
         lift = True
@@ -56,12 +79,14 @@ def synthetic_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     else:
         reason = _NO_LIFT_REASONS[int(_uniform(task, "reason") * len(_NO_LIFT_REASONS))]
     protocol = task["protocol"]
+    identity = task.get("planner_identity") or planner_identity(task["planner"], kwargs).to_dict()
     return {
         "schema_version": RECORD_SCHEMA_VERSION,
         "protocol_name": protocol["name"],
         "protocol_hash": task["protocol_hash"],
         "planner": task["planner"],
-        "planner_version": SYNTHETIC_PLANNER_VERSION,
+        "planner_version": identity["version"],
+        "planner_identity": dict(identity),
         "requested_type": requested,
         "object_id": task["object_id"],
         "pose_index": task["pose_index"],

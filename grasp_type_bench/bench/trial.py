@@ -1,10 +1,16 @@
 """The real trial function: one benchmark task in GraspType-v0 with a registered planner.
 
 Each worker process keeps one env per (env id, physics, spawn region) and one planner per
-(name, kwargs); scenes are compiled once per object. The observation of an (object, pose) is
-rendered once and reused for every planner and grasp type (the runner sends those tasks to the
-same worker in order), so every planner sees byte-identical inputs. The env is still reset with
-the pose seed before each trial, which restores the identical simulator state (tested).
+(name, kwargs); scenes are compiled once per object, for the objects this worker runs. The env is
+reset with the pose seed before each trial, which restores the identical simulator state
+(tested); the depth image of an (object, pose) is rendered by the first of its trials and reused
+by the others (``reset(options={"reuse_observation": True})``; the runner sends a pose's tasks to
+one worker in order), and perception memoises its result for that image
+(:func:`~grasp_type_bench.perception.extract_features`), so one pose is rendered and perceived
+once for every planner and type, and every planner sees byte-identical inputs.
+
+The record carries the task's planner identity; a planner built here whose identity differs from
+the task's (its model file changed during the run) raises instead of recording.
 """
 
 from __future__ import annotations
@@ -28,9 +34,7 @@ from grasp_type_bench.grasp_types import parse_grasp_type
 __all__ = ["run_trial"]
 
 _ENVS: dict[str, gym.Env] = {}
-_PLANNERS: dict[str, Any] = {}
-_OBSERVATIONS: dict[tuple[str, str, int], tuple[dict[str, np.ndarray], dict[str, Any]]] = {}
-_MAX_OBSERVATIONS = 8
+_PLANNERS: dict[str, tuple[Any, dict[str, Any]]] = {}
 _CHECKED: set[tuple[int, str]] = set()
 _PROTOCOLS: dict[str, BenchmarkProtocol] = {}
 
@@ -91,27 +95,31 @@ def _check_planner_env(
         _CHECKED.add(key)
 
 
-def _get_planner(name: str, kwargs: Mapping[str, Any]) -> Any:
+def _get_planner(
+    name: str, kwargs: Mapping[str, Any], identity: Mapping[str, Any] | None
+) -> tuple[Any, dict[str, Any]]:
+    """The planner and its identity dict (checked against the task's, when it has one)."""
+    from grasp_type_bench.bench.identity import identity_of
     from grasp_type_bench.planners import make_planner
 
     key = json.dumps([name, kwargs], sort_keys=True)
-    planner = _PLANNERS.get(key)
-    if planner is None:
+    entry = _PLANNERS.get(key)
+    if entry is None:
         planner = make_planner(name, **dict(kwargs))
-        _PLANNERS[key] = planner
-    return planner
+        entry = _PLANNERS[key] = (planner, identity_of(planner, name, kwargs).to_dict())
+    if identity is not None and identity.get("digest") != entry[1]["digest"]:
+        raise GraspTypeBenchError(
+            f"planner {name!r} built in this worker has identity {entry[1]} but the run started "
+            f"with {dict(identity)} (its version or model file changed during the run); "
+            "run the benchmark again"
+        )
+    return entry
 
 
-def _observe(
-    env: gym.Env, protocol_hash: str, object_id: str, pose_seed: int
-) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    key = (protocol_hash, object_id, pose_seed)
-    obs, info = env.reset(seed=pose_seed, options={"object": object_id})
-    if key not in _OBSERVATIONS:
-        while len(_OBSERVATIONS) >= _MAX_OBSERVATIONS:
-            _OBSERVATIONS.pop(next(iter(_OBSERVATIONS)))
-        _OBSERVATIONS[key] = (obs, info)
-    return _OBSERVATIONS[key]
+def _observe(env: gym.Env, object_id: str, pose_seed: int) -> dict[str, np.ndarray]:
+    # the trials of one pose share one render (the reset itself is repeated in full)
+    obs, _info = env.reset(seed=pose_seed, options={"object": object_id, "reuse_observation": True})
+    return obs
 
 
 def _asset_hashes(env: gym.Env, object_id: str) -> dict[str, str]:
@@ -130,8 +138,10 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     object_id = str(task["object_id"])
     requested = parse_grasp_type(task["requested_type"])
     env = _get_env(protocol, object_id)
-    obs, _info = _observe(env, str(task["protocol_hash"]), object_id, int(task["pose_seed"]))
-    planner = _get_planner(str(task["planner"]), task.get("planner_kwargs") or {})
+    obs = _observe(env, object_id, int(task["pose_seed"]))
+    planner, identity = _get_planner(
+        str(task["planner"]), task.get("planner_kwargs") or {}, task.get("planner_identity")
+    )
     _check_planner_env(planner, protocol, str(task["protocol_hash"]))
     planner.reset(seed=int(task["planner_seed"]))
     record: dict[str, Any] = {
@@ -139,7 +149,8 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
         "protocol_name": protocol.name,
         "protocol_hash": task["protocol_hash"],
         "planner": task["planner"],
-        "planner_version": str(planner.version),
+        "planner_version": str(identity["version"]),
+        "planner_identity": identity,
         "requested_type": requested.label,
         "object_id": object_id,
         "pose_index": int(task["pose_index"]),

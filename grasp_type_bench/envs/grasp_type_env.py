@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -34,6 +35,10 @@ SETTLED_SPEED = 0.05
 PLACEMENT_ATTEMPTS = 5
 #: Valid ``final_observation`` values (see :class:`GraspTypeEnv`).
 FINAL_OBSERVATIONS: tuple[str, ...] = ("render", "initial")
+
+
+#: Observations kept for ``reset(options={"reuse_observation": True})``.
+REUSED_OBSERVATIONS = 4
 
 
 def _copy_obs(obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -84,7 +89,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
     "resting_index": k}}`` overrides them. The object is left to settle (0.4 s, up to 1.5 s while it
     still moves, e.g. a rolling can); a seeded placement that does not come to rest on the table is
     re-drawn from the same generator (up to 5 times, ``info["spawn"]["placement_attempts"]``); an
-    explicit pose is never replaced: it raises instead.
+    explicit pose is never replaced: it raises instead. ``options={"reuse_observation": True}``
+    with a seed returns a copy of the depth observation an earlier reset with the same seed and
+    options rendered, when the settled object pose is bit-identical to that reset's, instead of
+    rendering again (what the benchmark does for the trials of one pose; the last
+    :data:`REUSED_OBSERVATIONS` are kept); the simulator state is reset in full either way.
 
     Args:
         object_set: Named object set (``grasp-type-bench objects`` lists them).
@@ -204,6 +213,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._episode: dict[str, Any] = {}
         self._needs_reset = True
         self._rgb: tuple[mujoco.MjModel, mujoco.Renderer] | None = None
+        self._reused: dict[str, tuple[str, np.ndarray, dict[str, np.ndarray]]] = {}
 
     # ------------------------------------------------------------------ reset
     def _world_pose(self, asset: Any, options: dict[str, Any]) -> tuple[np.ndarray, dict[str, Any]]:
@@ -297,6 +307,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         """Place an object (seeded or from ``options``), settle it, park the robot, render depth."""
         super().reset(seed=seed)
         options = dict(options or {})
+        reuse_key = (
+            self._reuse_key(seed, options) if options.pop("reuse_observation", False) else None
+        )
         if "object" in options:
             object_id = str(options["object"])
         else:
@@ -322,11 +335,35 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._needs_reset = False
         true_pose = self._object_pose(scene)
         self._episode = {"object_id": object_id, "object_pose": true_pose.tolist(), "spawn": how}
-        obs = self._observe(scene)
+        obs = self._observation(scene, object_id, true_pose, reuse_key)
         self._initial_obs = obs if self.final_observation == "initial" else None
         return _copy_obs(obs) if self._initial_obs is not None else obs, copy.deepcopy(
             self._episode
         )
+
+    @staticmethod
+    def _reuse_key(seed: int | None, options: dict[str, Any]) -> str | None:
+        if seed is None:  # an unseeded reset continues the generator: nothing to match
+            return None
+        rest = {k: v for k, v in options.items() if k != "reuse_observation"}
+        return json.dumps(
+            [int(seed), rest], sort_keys=True, default=lambda a: np.asarray(a).tobytes().hex()
+        )
+
+    def _observation(
+        self, scene: CompiledScene, object_id: str, pose: np.ndarray, key: str | None
+    ) -> dict[str, np.ndarray]:
+        """A new render, or (``key`` given) a copy of the one made for the same reset."""
+        if key is not None:
+            hit = self._reused.get(key)
+            if hit is not None and hit[0] == object_id and np.array_equal(hit[1], pose):
+                return _copy_obs(hit[2])
+        obs = self._observe(scene)
+        if key is not None:
+            while len(self._reused) >= REUSED_OBSERVATIONS:
+                self._reused.pop(next(iter(self._reused)))
+            self._reused[key] = (object_id, pose.copy(), _copy_obs(obs))
+        return obs
 
     # ------------------------------------------------------------------ step
     def step(

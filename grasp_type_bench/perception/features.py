@@ -4,10 +4,18 @@ Stages: back-projection (:mod:`.pointcloud`) → workspace crop, RANSAC table pl
 it (:mod:`.segmentation`) → principal-axis object frame and oriented box (:mod:`.frame`) →
 20³ occupancy grid in that frame, table points included (:mod:`.voxels`) → PCA-15 (:mod:`.pca`);
 plus an upright, table-aligned box for the heuristic planner (:mod:`.table_box`).
+
+The pipeline is a deterministic function of its inputs (RANSAC is seeded by the config), and in a
+benchmark every planner and grasp type of one object pose perceives the same depth image, so
+:func:`extract_features` memoises its last :data:`MEMO_SIZE` results (without a PCA), keyed by a
+BLAKE2 digest of the image, intrinsics, camera pose and config; each call returns its own copy.
 """
 
 from __future__ import annotations
 
+import copy
+import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +33,9 @@ from grasp_type_bench.perception.voxels import voxel_grid
 __all__ = ["Features", "extract_features"]
 
 _DEFAULT_CONFIG = PerceptionConfig()
+#: Results kept by the memo of :func:`extract_features`.
+MEMO_SIZE = 4
+_MEMO: OrderedDict[bytes, Features] = OrderedDict()
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +66,15 @@ class Features:
     features: NDArray[np.float64] | None
 
 
+def _digest(arrays: tuple[np.ndarray, ...], config: PerceptionConfig) -> bytes:
+    h = hashlib.blake2b(repr(config).encode(), digest_size=20)
+    for arr in arrays:
+        a = np.ascontiguousarray(arr)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.data)
+    return h.digest()
+
+
 def extract_features(
     depth: np.ndarray,
     intrinsics: np.ndarray,
@@ -80,6 +100,33 @@ def extract_features(
         EmptySegmentationError: if too few points lie above the table (object out of view or
             occluded).
     """
+    if pca is None:
+        try:
+            arrays = (np.asarray(depth), np.asarray(intrinsics), np.asarray(camera_pose))
+            key = _digest(arrays, config) if all(a.dtype.kind in "fiub" for a in arrays) else None
+        except (TypeError, ValueError, BufferError):
+            key = None
+        if key is None:  # not numeric arrays: let the pipeline say what is wrong
+            return _extract(depth, intrinsics, camera_pose, None, config)
+        hit = _MEMO.get(key)
+        if hit is None:
+            hit = _extract(depth, intrinsics, camera_pose, None, config)
+            _MEMO[key] = hit
+            while len(_MEMO) > MEMO_SIZE:
+                _MEMO.popitem(last=False)
+        else:
+            _MEMO.move_to_end(key)
+        return copy.deepcopy(hit)
+    return _extract(depth, intrinsics, camera_pose, pca, config)
+
+
+def _extract(
+    depth: np.ndarray,
+    intrinsics: np.ndarray,
+    camera_pose: np.ndarray,
+    pca: VoxelPCA | None,
+    config: PerceptionConfig,
+) -> Features:
     grid_shape = (config.grid_dim,) * 3
     if pca is not None and pca.grid_shape != grid_shape:
         raise PerceptionInputError(

@@ -86,6 +86,8 @@ def test_sigkill_then_resume(tmp_path: Path, backend: str) -> None:
         planner_kwargs=no_delay,
     )
     assert clean.n_run == N_TRIALS
-    assert comparable(list(after.records)) == comparable(
-        list(read_results(tmp_path / "clean").records)
-    )
+
+    def outcomes(records: list) -> dict:  # the identities differ by design: delay_s is a kwarg
+        return {k: {**v, "planner_identity": None} for k, v in comparable(records).items()}
+
+    assert outcomes(list(after.records)) == outcomes(list(read_results(tmp_path / "clean").records))

@@ -121,12 +121,39 @@ def test_paper_protocols() -> None:
     assert smoke.poses_per_object == 1
 
 
+@pytest.mark.parametrize(
+    ("name", "changes"),
+    [
+        ("paper-large", {"poses_per_object": 25}),
+        ("paper-large-floating", {"poses_per_object": 25, "env_id": "GraspTypeFloating-v0"}),
+        ("ycb-all", {"object_set": "ycb-all"}),
+        ("ycb-all-floating", {"object_set": "ycb-all", "env_id": "GraspTypeFloating-v0"}),
+    ],
+)
+def test_large_protocols_are_the_paper_protocol_with_few_changes(
+    name: str, changes: dict
+) -> None:
+    # derived from the paper protocol object: every other field (version, seeds, trial settings,
+    # camera, physics) follows it, and the hash tells them apart
+    paper, large = get_protocol("paper").to_dict(), get_protocol(name).to_dict()
+    assert large == {**paper, "name": name, **changes}
+    assert get_protocol(name).hash() != get_protocol("paper").hash()
+
+
+def test_paper_large_rows_have_200_trials() -> None:
+    from grasp_type_bench.bench.runner import enumerate_tasks, resolve_object_ids
+
+    large = get_protocol("paper-large")
+    tasks = enumerate_tasks(large, ["a"], resolve_object_ids(large))
+    assert len(tasks) == 8 * 25 * 2  # 200 per (planner, type)
+
+
 def test_unknown_protocol_message() -> None:
     with pytest.raises(UnknownProtocolError) as info:
         get_protocol("papr")
     assert str(info.value) == (
-        "unknown benchmark protocol 'papr'; available: paper, paper-builtin, smoke; "
-        "did you mean 'paper'?"
+        "unknown benchmark protocol 'papr'; available: paper, paper-builtin, paper-large, "
+        "paper-large-floating, smoke, ycb-all, ycb-all-floating; did you mean 'paper'?"
     )
 
 

@@ -42,8 +42,36 @@ def test_unknown_and_missing_fields() -> None:
 
 
 def test_schema_version_refused() -> None:
-    with pytest.raises(RecordSchemaError, match="schema_version 2 is not supported"):
-        TrialRecord.from_dict(_record(schema_version=2))
+    with pytest.raises(RecordSchemaError) as info:
+        TrialRecord.from_dict(_record(schema_version=3))
+    assert str(info.value) == (
+        "trial record schema_version 3 is not supported; this version of grasp-type-bench reads "
+        "schema_version 1 and 2 (a newer version wrote it: upgrade grasp-type-bench)"
+    )
+
+
+def test_schema_1_records_are_read_without_an_identity() -> None:
+    data = _record(schema_version=1)
+    del data["planner_identity"]
+    old = TrialRecord.from_dict(data)
+    assert old.planner_identity is None and old.identity_digest is None
+    assert old.to_dict() == data  # read as written: no identity invented
+    with pytest.raises(RecordSchemaError, match=r"unknown \['planner_identity'\]"):
+        TrialRecord.from_dict({**data, "planner_identity": {"digest": "x"}})
+
+
+def test_record_identity_must_match_its_planner_and_digest() -> None:
+    rec = TrialRecord.from_dict(_record())
+    assert rec.planner_identity is not None
+    assert rec.identity_digest == rec.planner_identity["digest"]
+    assert rec.planner_identity["version"] == rec.planner_version == "synthetic-1"
+    forged = {**rec.planner_identity, "kwargs": {"lift_p": 1.0}}
+    with pytest.raises(RecordSchemaError, match="does not match its fields"):
+        TrialRecord.from_dict(_record(planner_identity=forged))
+    other = {**rec.planner_identity, "planner": "q"}
+    other.pop("digest")
+    with pytest.raises(RecordSchemaError, match="the record's planner 'p'"):
+        TrialRecord.from_dict(_record(planner_identity=other))
 
 
 @pytest.mark.parametrize(

@@ -15,7 +15,7 @@ from grasp_type_bench.bench.errors import BenchmarkRunError
 from grasp_type_bench.bench.protocol import BenchmarkProtocol, get_protocol
 from grasp_type_bench.bench.runner import enumerate_tasks, group_tasks, run_benchmark, task_key
 from grasp_type_bench.bench.store import read_results
-from grasp_type_bench.bench.synthetic import synthetic_trial
+from grasp_type_bench.bench.synthetic import planner_identity, synthetic_trial
 from grasp_type_bench.errors import ConfigError
 
 PROTOCOL = BenchmarkProtocol(
@@ -26,6 +26,9 @@ PROTOCOL = BenchmarkProtocol(
     trials_per_cell=2,
 )
 PLANNERS = ["p1", "p2"]
+# The trial functions of this module wrap the synthetic one, so their planners have its identity
+# (the runner looks for `planner_identity` in a trial function's module).
+__all__ = ["planner_identity"]
 
 
 def test_enumeration_covers_every_trial_once_with_shared_pose_seeds() -> None:

@@ -8,15 +8,16 @@ from pathlib import Path
 import pytest
 
 from grasp_type_bench.bench.errors import (
+    PlannerChangedError,
     ProtocolMismatchError,
     ResultsNotFoundError,
     StoreCorruptError,
     StoreLockedError,
 )
-from grasp_type_bench.bench.protocol import get_protocol
+from grasp_type_bench.bench.protocol import canonical_json, get_protocol
 from grasp_type_bench.bench.runner import enumerate_tasks
-from grasp_type_bench.bench.store import RESULTS_FILE, ResultStore, read_results
-from grasp_type_bench.bench.synthetic import synthetic_trial
+from grasp_type_bench.bench.store import RESULTS_FILE, SUPERSEDED_FILE, ResultStore, read_results
+from grasp_type_bench.bench.synthetic import planner_identity, synthetic_trial
 
 SMOKE = get_protocol("smoke")
 IDS = SMOKE.object_ids or ()
@@ -128,14 +129,65 @@ def test_second_writer_is_locked_out(tmp_path: Path) -> None:
     ResultStore.open(tmp_path, SMOKE, IDS).close()
 
 
-def test_other_planner_version_refused(tmp_path: Path) -> None:
+def _bumped(data: dict, **kwargs: object) -> dict:
+    """``data`` as the synthetic planner with other keyword arguments would have written it."""
+    identity = planner_identity(data["planner"], {**data["planner_identity"]["kwargs"], **kwargs})
+    return {**data, "planner_version": identity.version, "planner_identity": identity.to_dict()}
+
+
+def test_other_planner_identity_refused_on_append(tmp_path: Path) -> None:
     first, second = _records()[:2]
     with ResultStore.open(tmp_path, SMOKE, IDS) as store:
         store.append(first)
-        with pytest.raises(ProtocolMismatchError) as info:
-            store.append({**second, "planner_version": "synthetic-2"})
+        bumped = _bumped(second, version="synthetic-2")
+        with pytest.raises(PlannerChangedError) as info:
+            store.append(bumped)
+    old, new = first["planner_identity"]["digest"], bumped["planner_identity"]["digest"]
     assert str(info.value) == (
-        f"{tmp_path / RESULTS_FILE} holds results of planner 'a' version 'synthetic-1'; refusing "
-        "a result of version 'synthetic-2'. Results of different planner versions are never "
-        "merged: use another output directory"
+        f"{tmp_path / RESULTS_FILE} holds results of planner 'a' identity {old}; refusing a "
+        f"result of identity {new} (version 'synthetic-2'). Results of a changed planner are "
+        "never merged with the old ones: use another output directory, or rerun_changed"
+    )
+
+
+def test_changed_identity_refused_on_open_then_superseded(tmp_path: Path) -> None:
+    records = _records()
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        for data in records:
+            store.append(data)
+    same = {"a": planner_identity("a", {}), "b": planner_identity("b", {})}
+    with ResultStore.open(tmp_path, SMOKE, IDS, same) as store:  # unchanged: resumes
+        assert len(store.done_keys) == len(records)
+    changed = {**same, "b": planner_identity("b", {"lift_p": 0.2})}
+    with pytest.raises(PlannerChangedError) as info:
+        ResultStore.open(tmp_path, SMOKE, IDS, changed)
+    text = str(info.value)
+    assert f"{tmp_path / RESULTS_FILE} holds 4 trials of planner 'b' identity " in text
+    assert 'kwargs {} -> {"lift_p":0.2}' in text
+    assert "Write into another directory (--out), or run again with --rerun-changed" in text
+    assert "'a'" not in text  # only the changed planner is named
+    with ResultStore.open(tmp_path, SMOKE, IDS, changed, rerun_changed=True) as store:
+        assert store.superseded == {"b": 4}
+        assert {k[0] for k in store.done_keys} == {"a"}
+    kept = read_results(tmp_path)
+    assert [r.to_dict() for r in kept.records] == [r for r in records if r["planner"] == "a"]
+    archive = (tmp_path / SUPERSEDED_FILE).read_text().splitlines()
+    assert len(archive) == 1 + 4 and '"record_type":"header"' in archive[0]
+
+
+def test_schema_1_results_are_read_but_not_extended(tmp_path: Path) -> None:
+    records = _records(("a",))
+    old = []
+    for data in records:
+        data = {k: v for k, v in data.items() if k != "planner_identity"}
+        old.append({**data, "schema_version": 1})
+    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
+        pass
+    with open(tmp_path / RESULTS_FILE, "a", encoding="utf-8") as fh:
+        fh.writelines(canonical_json(r) + "\n" for r in old)
+    assert [r.to_dict() for r in read_results(tmp_path).records] == old  # reports still work
+    with pytest.raises(PlannerChangedError) as info:
+        ResultStore.open(tmp_path, SMOKE, IDS, {"a": planner_identity("a", {})})
+    assert "holds 4 trials of planner 'a' without a recorded identity (schema-1 records" in str(
+        info.value
     )
