@@ -60,6 +60,13 @@ def register(subparsers: Any) -> None:
         help="trial function 'module:function' (default: grasp_type_bench.bench.trial:run_trial;"
         " grasp_type_bench.bench.synthetic:synthetic_trial runs the machinery without a simulator)",
     )
+    bench.add_argument(
+        "--rerun-changed",
+        action="store_true",
+        help="when DIR holds a planner's trials under another identity (version, package, model "
+        "file or --planner-kwargs), move them to DIR/superseded.jsonl and run those rows again "
+        "(default: refuse, naming what changed)",
+    )
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.add_argument(
         "--no-report", action="store_true", help="do not write the report afterwards"
@@ -96,11 +103,12 @@ def register(subparsers: Any) -> None:
 def _print_report(
     results_dir: str, out: str | None, fmt: str, labels: dict[str, str], plots: bool
 ) -> None:
-    from grasp_type_bench.bench.formats import render_table
+    from grasp_type_bench.bench.formats import render
     from grasp_type_bench.bench.report import write_report
 
     files = write_report(results_dir, out, label_overrides=labels, plots=plots)
-    sys.stdout.write(render_table(files.report.tables["leaderboard"], fmt))
+    # the summary sentence first, then the ranking and the per-type leaderboard
+    sys.stdout.write(render(files.report, fmt, ["ranking", "leaderboard"]))
     print(f"report written to {files.out_dir} ({', '.join(sorted(files.paths))})", file=sys.stderr)
 
 
@@ -139,7 +147,15 @@ def _bench(args: argparse.Namespace) -> int:
         objects=args.objects,
         planner_kwargs=args.planner_kwargs,
         address=args.address,
+        rerun_changed=args.rerun_changed,
     )
+    for planner, n in summary.superseded.items():
+        print(f"planner {planner!r} changed: moved its {n} earlier trials to "
+              f"{summary.results_path.with_name('superseded.jsonl')}", file=sys.stderr)  # fmt: skip
+    decomposed = [o for o, cache in summary.prepared.items() if cache == "miss"]
+    if decomposed:
+        print(f"decomposed and cached {len(decomposed)} meshes: {', '.join(decomposed)}",
+              file=sys.stderr)  # fmt: skip
     if summary.recovered_torn_bytes:
         print(f"recovered from an interrupted write: dropped a torn last line of "
               f"{summary.recovered_torn_bytes} bytes", file=sys.stderr)  # fmt: skip

@@ -17,7 +17,7 @@ from grasp_type_bench.bench.metrics import Missing, Rate
 from grasp_type_bench.bench.tables import Column, Report, Table
 from grasp_type_bench.errors import ConfigError
 
-__all__ = ["FORMATS", "cell_text", "render", "render_table"]
+__all__ = ["FORMATS", "cell_text", "render", "render_table", "summary_text"]
 
 #: Formats of ``report --format``.
 FORMATS: tuple[str, ...] = ("md", "csv", "json", "latex")
@@ -33,9 +33,11 @@ def cell_text(value: Any, column: Column) -> str:
     if value is None:
         return GAP
     if isinstance(value, Missing):
-        if value.reason == "no lifts":
-            return f"{GAP} (no lifts)"
-        return f"{GAP} ({value.n_done}/{value.n_expected})"
+        if value.reason == "incomplete":
+            return f"{GAP} ({value.n_done}/{value.n_expected})"
+        if value.reason == "oracle incomplete":
+            return f"{GAP} (oracle {value.n_done}/{value.n_expected})"
+        return f"{GAP} ({value.reason})"
     if isinstance(value, Rate):
         if column.fmt == "rate_ci":
             low, high = value.ci
@@ -48,6 +50,8 @@ def cell_text(value: Any, column: Column) -> str:
             return f"{value:.3f}"
         if column.fmt == "pvalue":
             return f"{value:.4g}"
+        if column.fmt == "delta":
+            return f"{value:+.1f}"
         return f"{value:.1f}"
     return str(value)
 
@@ -199,22 +203,38 @@ def render_table(table: Table, fmt: str) -> str:
 
 
 def render(report: Report, fmt: str, names: Sequence[str] | None = None) -> str:
-    """Several tables of a report in ``fmt`` (default: all, in report order).
+    """Several tables of a report in ``fmt`` (default: all, in report order), summary first.
 
-    JSON gives one object (protocol, hash, objects, tables); CSV separates tables with a
-    ``# name`` line; Markdown and LaTeX separate them with a blank line.
+    JSON gives one object (protocol, hash, objects, summary, tables); CSV starts with a
+    ``# summary: ...`` line and separates tables with a ``# name`` line; Markdown starts with the
+    summary paragraph and LaTeX with it as a comment, both separating tables with a blank line.
     """
     _check(fmt)
     chosen = [report.tables[n] for n in (names or list(report.tables))]
     if fmt == "json":
         payload = {
-            "report_version": 1,
+            "report_version": 2,
             "protocol": report.protocol.to_dict(),
             "protocol_hash": report.protocol.hash(),
             "objects": {oid: report.labels[oid] for oid in report.object_ids},
+            "summary": report.summary,
             "tables": {t.name: _json_table(t) for t in chosen},
         }
         return json.dumps(payload, indent=2, ensure_ascii=False) + "\n"
     if fmt == "csv":
-        return "\n".join(f"# {t.name}\n{_csv(t)}" for t in chosen)
-    return "\n".join(render_table(t, fmt) for t in chosen)
+        return f"# summary: {report.summary}\n" + "\n".join(
+            f"# {t.name}\n{_csv(t)}" for t in chosen
+        )
+    return summary_text(report, fmt) + "\n".join(render_table(t, fmt) for t in chosen)
+
+
+def summary_text(report: Report, fmt: str) -> str:
+    """The report's summary sentence as the first lines of a ``md`` or ``latex`` document."""
+    _check(fmt)
+    if not report.summary:
+        return ""
+    if fmt == "latex":
+        return f"% Summary: {_tex(report.summary)}\n\n"
+    if fmt == "md":
+        return f"**Summary.** {report.summary}\n\n"
+    return report.summary + "\n"

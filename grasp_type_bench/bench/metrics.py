@@ -35,6 +35,7 @@ __all__ = [
     "PairedComparison",
     "Rate",
     "cell_metrics",
+    "compare_pair",
     "confusion_counts",
     "mcnemar_exact",
     "paired_comparisons",
@@ -209,6 +210,46 @@ class PairedComparison:
         """Every required pair is present."""
         return self.n_pairs == self.n_expected
 
+    @property
+    def difference(self) -> float:
+        """Success of A minus success of B on the matched pairs (a fraction; 0 without pairs)."""
+        return (self.only_a - self.only_b) / self.n_pairs if self.n_pairs else 0.0
+
+
+def compare_pair(
+    records: Sequence[TrialRecord],
+    planner_a: str,
+    planner_b: str,
+    grasp_types: Sequence[str],
+    n_expected: int,
+    label: str,
+) -> PairedComparison:
+    """Exact McNemar comparison of two planners on their matched trials of ``grasp_types``.
+
+    A pair is the two planners' trials of the same (type, object, pose, repeat); ``label`` names
+    the comparison's type column (a type, or ``"all"`` when several types are pooled).
+    """
+    wanted = set(grasp_types)
+    success = {r.key: r.success for r in records if r.requested_type in wanted}
+    counts: Counter[tuple[bool, bool]] = Counter()
+    for (planner, rtype, obj, pose, trial), ok in success.items():
+        if planner != planner_a:
+            continue
+        other = success.get((planner_b, rtype, obj, pose, trial))
+        if other is not None:
+            counts[(ok, other)] += 1
+    return PairedComparison(
+        planner_a=planner_a,
+        planner_b=planner_b,
+        grasp_type=label,
+        both=counts[(True, True)],
+        only_a=counts[(True, False)],
+        only_b=counts[(False, True)],
+        neither=counts[(False, False)],
+        n_expected=n_expected,
+        p_value=mcnemar_exact(counts[(True, False)], counts[(False, True)]),
+    )
+
 
 def paired_comparisons(
     records: Sequence[TrialRecord],
@@ -217,29 +258,9 @@ def paired_comparisons(
     planners: Sequence[str],
 ) -> list[PairedComparison]:
     """Exact McNemar comparisons of every planner pair, per grasp type (in protocol order)."""
-    success = {r.key: r.success for r in records}
-    out = []
     per_type = len(object_ids) * protocol.trials_per_object()
-    for gtype in protocol.grasp_types:
-        for a, b in combinations(planners, 2):
-            counts: Counter[tuple[bool, bool]] = Counter()
-            for (planner, rtype, obj, pose, trial), ok in success.items():
-                if planner != a or rtype != gtype:
-                    continue
-                other = success.get((b, gtype, obj, pose, trial))
-                if other is not None:
-                    counts[(ok, other)] += 1
-            out.append(
-                PairedComparison(
-                    planner_a=a,
-                    planner_b=b,
-                    grasp_type=gtype,
-                    both=counts[(True, True)],
-                    only_a=counts[(True, False)],
-                    only_b=counts[(False, True)],
-                    neither=counts[(False, False)],
-                    n_expected=per_type,
-                    p_value=mcnemar_exact(counts[(True, False)], counts[(False, True)]),
-                )
-            )
-    return out
+    return [
+        compare_pair(records, a, b, (gtype,), per_type, gtype)
+        for gtype in protocol.grasp_types
+        for a, b in combinations(planners, 2)
+    ]

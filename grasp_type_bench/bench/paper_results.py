@@ -10,7 +10,7 @@ had 5 trials: they are copied as published.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 
 from grasp_type_bench.errors import ConfigError
 
@@ -21,7 +21,9 @@ __all__ = [
     "PAPER_PLANNERS",
     "PAPER_ROW_LEGENDS",
     "PAPER_SUCCESS",
+    "STAND_IN_SUFFIX",
     "object_labels",
+    "paper_label",
     "paper_value",
 ]
 
@@ -99,14 +101,30 @@ DEFAULT_LABEL_PATTERNS: tuple[tuple[str, str], ...] = (
 )
 
 
+#: Suffix of the label of a built-in model standing in for a paper object.
+STAND_IN_SUFFIX = " (stand-in)"
+
+
+def paper_label(label: str) -> str:
+    """The paper's column of a label (a stand-in's label without :data:`STAND_IN_SUFFIX`)."""
+    return label[: -len(STAND_IN_SUFFIX)] if label.endswith(STAND_IN_SUFFIX) else label
+
+
 def object_labels(
-    object_ids: Sequence[str], overrides: Mapping[str, str] | None = None
+    object_ids: Sequence[str],
+    overrides: Mapping[str, str] | None = None,
+    stand_ins: Collection[str] = (),
+    patterns: bool = True,
 ) -> dict[str, str]:
     """Table label of every object id: paper labels where recognised, else the id itself.
 
     Args:
         object_ids: Object ids of a protocol.
         overrides: ``{object_id: label}`` taking precedence over the substring patterns.
+        stand_ins: Ids of built-in models (not the real objects): a paper label they get is
+            marked ``"Juice box (stand-in)"``, so they are not read as the paper's objects.
+        patterns: Map ids to paper labels by :data:`DEFAULT_LABEL_PATTERNS` (off: every object
+            keeps its id, e.g. for a protocol beyond the paper's objects).
 
     Raises:
         ConfigError: Two ids would get the same label, or an override names an unknown id.
@@ -123,9 +141,11 @@ def object_labels(
             labels[object_id] = overrides[object_id]
             continue
         lowered = object_id.lower()
-        labels[object_id] = next(
-            (lab for pat, lab in DEFAULT_LABEL_PATTERNS if pat in lowered), object_id
-        )
+        found = next((lab for pat, lab in DEFAULT_LABEL_PATTERNS if pat in lowered), None)
+        if found is None or not patterns:
+            labels[object_id] = object_id
+        else:
+            labels[object_id] = found + (STAND_IN_SUFFIX if object_id in stand_ins else "")
     seen: dict[str, str] = {}
     for object_id, label in labels.items():
         if label in seen or label == "All":
@@ -141,5 +161,8 @@ def object_labels(
 def paper_value(
     table: Mapping[tuple[str, str], Mapping[str, float]], planner: str, grasp_type: str, label: str
 ) -> float | None:
-    """The paper's number for a row and column [%], or None when the paper has none."""
-    return table.get((planner, grasp_type), {}).get(label)
+    """The paper's number for a row and column [%], or None when the paper has none.
+
+    A stand-in's column (``"Juice box (stand-in)"``) gets the paper's number of the real object.
+    """
+    return table.get((planner, grasp_type), {}).get(paper_label(label))

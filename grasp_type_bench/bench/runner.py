@@ -229,6 +229,7 @@ def run_benchmark(
     address: str | None = None,
     object_resolver: ObjectResolver | str | None = None,
     rerun_changed: bool = False,
+    prepare: bool | None = None,
 ) -> RunSummary:
     """Run (or resume) a benchmark into ``out_dir``.
 
@@ -249,6 +250,8 @@ def run_benchmark(
         rerun_changed: When ``out_dir`` holds a planner's trials under another identity (version,
             package, model, kwargs), move them to ``superseded.jsonl`` and run those rows again,
             instead of refusing.
+        prepare: Load (and on first use decompose) the dataset meshes on the workers before
+            the trials; None (default): only with the default trial function.
 
     Raises:
         ProtocolMismatchError: ``out_dir`` holds another protocol's results.
@@ -274,14 +277,14 @@ def run_benchmark(
         n_workers = 1 if backend == "serial" else (workers or default_workers())
         chunks = group_tasks(todo, min_chunks=n_workers)
         fn = trial_fn if trial_fn is not None else DEFAULT_TRIAL_FN
-        prepare = None
-        if todo and fn == DEFAULT_TRIAL_FN:
+        phase = None
+        if todo and (fn == DEFAULT_TRIAL_FN if prepare is None else prepare):
             from grasp_type_bench.bench.prepare import PREPARE_FN, prepare_tasks
 
             prep = prepare_tasks(sorted({str(t["object_id"]) for t in todo}, key=selected.index))
-            prepare = (PREPARE_FN, prep) if prep else None
+            phase = (PREPARE_FN, prep) if prep else None
         run = _Execution(store, progress, min(n_workers, max(1, len(chunks))))
-        run.execute(backend, chunks, fn, workers, address, prepare)
+        run.execute(backend, chunks, fn, workers, address, phase)
         summary = RunSummary(
             out_dir=Path(out_dir),
             results_path=store.path,

@@ -1,8 +1,12 @@
-"""Report tables built from a results directory: leaderboard, per-object figures, diagnostics.
+"""Report tables built from a results directory: ranking, leaderboard, per-object, diagnostics.
 
-Every number is recomputed from the trial records. The per-object tables follow the layout of
-the paper's two figures (objects as columns, "All" last, one row per planner and type) with the
-paper's real-robot row under each of ours. Rendering to md/csv/json/latex is in :mod:`.formats`.
+Every number is recomputed from the trial records. The report opens with a one-sentence summary
+and the ranking (:mod:`.ranking`: planners by success over all types, versions, ceiling rows,
+success on the achievable trials, adjacent paired tests); the leaderboard gives one row per
+planner and type in ranking order. The per-object tables follow the layout of the paper's two
+figures (objects as columns, "All" last, one row per planner and type) with the paper's
+real-robot row under each of ours; built-in models of paper objects are labelled as stand-ins.
+Rendering to md/csv/json/latex is in :mod:`.formats`.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from grasp_type_bench.bench.metrics import (
     METRICS,
     CellMetrics,
     PairedComparison,
+    Rate,
     cell_metrics,
     confusion_counts,
     paired_comparisons,
@@ -27,9 +32,18 @@ from grasp_type_bench.bench.paper_results import (
     PAPER_PLANNERS,
     PAPER_SUCCESS,
     object_labels,
+    paper_label,
     paper_value,
 )
 from grasp_type_bench.bench.protocol import BenchmarkProtocol
+from grasp_type_bench.bench.ranking import (
+    ALPHA,
+    RankedRow,
+    Ranking,
+    achievable_rate,
+    build_ranking,
+    summary_sentence,
+)
 from grasp_type_bench.bench.records import EXECUTED_TYPES, FAILURE_REASONS, TrialRecord
 from grasp_type_bench.bench.store import ResultSet
 
@@ -47,7 +61,7 @@ class Column:
         label: Header text.
         fmt: How values render: ``text``, ``int``, ``n`` (done/expected), ``rate`` (percent),
             ``rate_ci`` (percent with Wilson 95 % CI), ``pct`` (a plain percent number),
-            ``seconds`` or ``pvalue``.
+            ``seconds``, ``pvalue`` or ``delta`` (signed percentage points).
         metric: Name in :data:`~.metrics.METRICS`; its direction arrow goes into the header.
     """
 
@@ -84,6 +98,14 @@ class Report:
     cells: dict[tuple[str, str, str], CellMetrics]
     paired: tuple[PairedComparison, ...]
     tables: dict[str, Table] = field(default_factory=dict)
+    ranking: Ranking | None = None
+    summary: str = ""
+    paper_reference: bool = True
+    records: tuple[TrialRecord, ...] = ()
+
+    def privileged(self, planner: str) -> bool:
+        """Whether ``planner`` is a privileged ceiling row."""
+        return self.ranking is not None and planner in self.ranking.privileged
 
     def columns(self) -> list[str]:
         """Object column labels in figure order, then ``"All"``."""
@@ -98,17 +120,45 @@ def order_planners(planners: Sequence[str]) -> tuple[str, ...]:
 
 def _ordered_labels(object_ids: Sequence[str], labels: Mapping[str, str]) -> list[str]:
     ours = [labels[o] for o in object_ids]
-    return [lab for lab in PAPER_OBJECT_LABELS if lab in ours] + [
-        lab for lab in ours if lab not in PAPER_OBJECT_LABELS
-    ]
+    order = {lab: i for i, lab in enumerate(PAPER_OBJECT_LABELS)}
+    known = sorted(
+        (lab for lab in ours if paper_label(lab) in order), key=lambda x: order[paper_label(x)]
+    )
+    return known + [lab for lab in ours if paper_label(lab) not in order]
+
+
+#: Named object sets beyond the paper's objects: no paper labels or paper numbers beside them.
+_NON_PAPER_PREFIXES = ("ycb-all", "ycb-train", "builtin-train")
+
+
+def _stand_ins(object_ids: Sequence[str]) -> set[str]:
+    """Ids whose asset is a built-in model (the catalog says so, or a ``builtin/`` id)."""
+    from grasp_type_bench.objects import get_entry
+    from grasp_type_bench.objects.errors import UnknownObjectError
+
+    out = set()
+    for object_id in object_ids:
+        try:
+            builtin = get_entry(object_id).source == "builtin"
+        except UnknownObjectError:
+            builtin = object_id.startswith("builtin/")
+        if builtin:
+            out.add(object_id)
+    return out
 
 
 def build_report(results: ResultSet, label_overrides: Mapping[str, str] | None = None) -> Report:
     """Compute every metric and table of a results directory."""
     protocol = results.protocol
     object_ids = results.header.object_ids
-    labels = object_labels(object_ids, label_overrides)
-    planners = order_planners(sorted({r.planner for r in results.records}))
+    reference = not str(protocol.object_set or "").startswith(_NON_PAPER_PREFIXES)
+    labels = object_labels(
+        object_ids, label_overrides, stand_ins=_stand_ins(object_ids), patterns=reference
+    )
+    ranking = build_ranking(
+        results.records, protocol, object_ids, sorted({r.planner for r in results.records})
+    )
+    planners = ranking.order
     grouped: dict[tuple[str, str, str], list[TrialRecord]] = defaultdict(list)
     for record in results.records:
         grouped[(record.planner, record.requested_type, labels[record.object_id])].append(record)
@@ -126,9 +176,22 @@ def build_report(results: ResultSet, label_overrides: Mapping[str, str] | None =
             cells[key] = cell_metrics(
                 grouped.get(key, []), planner, gtype, ALL, per_object * len(object_ids)
             )
-    paired = tuple(paired_comparisons(results.records, protocol, object_ids, planners))
-    report = Report(protocol, tuple(object_ids), labels, planners, cells, paired)
+    ranked = [p for p in planners if p not in ranking.privileged]
+    paired = tuple(paired_comparisons(results.records, protocol, object_ids, ranked))
+    report = Report(
+        protocol,
+        tuple(object_ids),
+        labels,
+        planners,
+        cells,
+        paired,
+        ranking=ranking,
+        summary=summary_sentence(ranking, protocol),
+        paper_reference=reference,
+        records=tuple(results.records),
+    )
     for table in (
+        _ranking(report),
         _leaderboard(report),
         _per_object(
             report, "success", "per_object_success", "Success rate [%] per object", PAPER_SUCCESS
@@ -160,27 +223,100 @@ def _protocol_note(report: Report) -> str:
 _GAP_NOTE = "— = missing cell (n done/required shown); never a partial average."
 
 
+def _rank_text(row: RankedRow) -> str:
+    if row.ceiling:
+        return "ceiling"
+    return "—" if row.rank is None else str(row.rank)
+
+
+def _ranking(report: Report) -> Table:
+    ranking = report.ranking
+    assert ranking is not None
+    types = report.protocol.grasp_types
+    columns = [
+        Column("rank", "rank"),
+        Column("planner", "planner"),
+        Column("version", "version (identity)"),
+        Column("success", "success % [95% CI]", "rate_ci", "success"),
+        *(Column(f"success_{t}", f"{t} %", "rate", "success") for t in types),
+    ]
+    if ranking.privileged:
+        columns.append(Column("achievable", "on achievable %", "rate", "success"))
+    columns += [
+        Column("n", "n", "n"),
+        Column("delta_next", "Δ to next [points]", "delta"),
+        Column("p_next", "McNemar p vs next", "pvalue"),
+    ]
+    rows = []
+    for row in ranking.rows:
+        n_done = row.success.n if isinstance(row.success, Rate) else row.success.n_done
+        cmp = row.vs_next
+        rows.append(
+            {
+                "rank": _rank_text(row),
+                "planner": row.planner,
+                "version": row.version,
+                "success": row.success,
+                **{f"success_{t}": row.per_type[t] for t in types},
+                "achievable": row.achievable,
+                "n": (n_done, ranking.n_expected),
+                "delta_next": None if cmp is None else 100 * cmp.difference,
+                "p_next": None if cmp is None else cmp.p_value,
+            }
+        )
+    notes = [
+        _protocol_note(report),
+        "Ranked by success over every requested type (ties: the higher Wilson 95 % lower bound "
+        "first); an incomplete row is not ranked (—). Δ and the exact McNemar p compare each "
+        f"row with the next on their paired trials (same type, object, pose, repeat); p < {ALPHA:g}"
+        " marks a significant difference.",
+    ]
+    if ranking.privileged:
+        notes.append(
+            "ceiling = a privileged planner (it sees the true object state): not ranked. A trial "
+            "(object, pose, type) is achievable when a privileged planner succeeded on it; "
+            "'on achievable' = success on those trials only."
+        )
+    notes.append(_GAP_NOTE)
+    return Table("ranking", "Ranking", tuple(columns), tuple(rows), tuple(notes))
+
+
 def _leaderboard(report: Report) -> Table:
-    columns = (
+    ranking = report.ranking
+    assert ranking is not None
+    rank_of = {row.planner: _rank_text(row) for row in ranking.rows}
+    columns = [
+        Column("rank", "rank"),
         Column("planner", "planner"),
         Column("grasp_type", "type"),
         Column("success", "success % [95% CI]", "rate_ci", "success"),
+    ]
+    if ranking.privileged:
+        columns.append(Column("achievable", "on achievable %", "rate", "success"))
+    columns += [
         Column("lift", "lift %", "rate", "lift"),
         Column("correct_execution", "correct exec. %", "rate", "correct_execution"),
         Column("n", "n", "n"),
         Column("planning_time_s", "planning time [s]", "seconds", "planning_time"),
-        Column("paper_success", "paper success %", "pct"),
-        Column("paper_correct_execution", "paper correct exec. %", "pct"),
-    )
+    ]
+    if report.paper_reference:
+        columns += [
+            Column("paper_success", "paper success %", "pct"),
+            Column("paper_correct_execution", "paper correct exec. %", "pct"),
+        ]
+    per_type = len(report.object_ids) * report.protocol.trials_per_object()
     rows = []
     for planner in report.planners:
         for gtype in report.protocol.grasp_types:
             cell = report.cells[(planner, gtype, ALL)]
+            own = [r for r in report.records if r.planner == planner and r.requested_type == gtype]
             rows.append(
                 {
+                    "rank": rank_of[planner],
                     "planner": planner,
                     "grasp_type": gtype,
                     "success": cell.success,
+                    "achievable": achievable_rate(own, ranking.achievable, per_type),
                     "lift": cell.lift,
                     "correct_execution": cell.correct_execution,
                     "n": (cell.n_done, cell.n_expected),
@@ -191,13 +327,20 @@ def _leaderboard(report: Report) -> Table:
                     ),
                 }
             )
-    notes = (
+    notes = [
         _protocol_note(report),
         "success = successful lift with the requested type; correct exec. = lifts with the "
-        "requested type / all lifts; paper = real robot, 40 trials per row (Lu & Hermans 2019).",
+        "requested type / all lifts"
+        + (
+            "; paper = real robot, 40 trials per row (Lu & Hermans 2019)."
+            if report.paper_reference
+            else "."
+        ),
         _GAP_NOTE,
+    ]
+    return Table(
+        "leaderboard", "Leaderboard per grasp type", tuple(columns), tuple(rows), tuple(notes)
     )
-    return Table("leaderboard", "Leaderboard", columns, tuple(rows), notes)
 
 
 def _per_object(
@@ -219,7 +362,7 @@ def _per_object(
         for gtype in report.protocol.grasp_types:
             ours = {lab: getattr(report.cells[(planner, gtype, lab)], metric) for lab in labels}
             rows.append({"planner": planner, "grasp_type": gtype, "source": "ours", **ours})
-            if (planner, gtype) in paper:
+            if report.paper_reference and (planner, gtype) in paper:
                 refs = {lab: paper_value(paper, planner, gtype, lab) for lab in labels}
                 rows.append(
                     {"planner": planner, "grasp_type": gtype, "source": PAPER_SOURCE, **refs}

@@ -104,7 +104,10 @@ def _get_planner(
 
     key = json.dumps([name, kwargs], sort_keys=True)
     entry = _PLANNERS.get(key)
-    if entry is None:
+    stale = (
+        entry is not None and identity is not None and identity.get("digest") != entry[1]["digest"]
+    )
+    if entry is None or stale:  # a cached planner of another identity is built again
         planner = make_planner(name, **dict(kwargs))
         entry = _PLANNERS[key] = (planner, identity_of(planner, name, kwargs).to_dict())
     if identity is not None and identity.get("digest") != entry[1]["digest"]:

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from bench_helpers import SYNTHETIC, write_golden_results
 
-from grasp_type_bench.bench.formats import render_table
+from grasp_type_bench.bench.formats import render
 from grasp_type_bench.bench.protocol import get_protocol
 from grasp_type_bench.bench.report import load_report
 from grasp_type_bench.bench.store import ResultStore
@@ -41,7 +41,9 @@ def test_report_command(tmp_path: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     golden_md = (GOLDEN / "bench_report.md").read_text(encoding="utf-8")
-    assert proc.stdout == render_table(load_report(results).tables["leaderboard"], "md")
+    # the summary sentence first, then the ranking and the per-type leaderboard
+    assert proc.stdout == render(load_report(results), "md", ["ranking", "leaderboard"])
+    assert proc.stdout.startswith("**Summary.** type-aware leads golden with 75.0 % success")
     assert golden_md.startswith(proc.stdout)
     assert (out / "report.md").read_text(encoding="utf-8") == golden_md
     assert (out / "report.html").is_file() and not (out / "success.png").exists()
@@ -63,8 +65,12 @@ def test_report_latex_and_label_override(
         "builtin/mug=Mug",
     ]
     assert main(argv) == 0
-    assert capsys.readouterr().out.startswith("% Leaderboard\n\\begin{tabular}")
-    assert "| Max gel | Mug | All |" in (results / "report.md").read_text(encoding="utf-8")
+    out = capsys.readouterr().out
+    assert out.startswith("% Summary: type-aware leads golden")
+    assert "\n% Ranking\n\\begin{tabular}" in out and "% Leaderboard per grasp type" in out
+    assert "| Max gel (stand-in) | Mug | All |" in (results / "report.md").read_text(
+        encoding="utf-8"
+    )
 
 
 def test_report_missing_results(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -82,7 +88,7 @@ def test_bench_command_runs_and_resumes(tmp_path: Path) -> None:
     first = _cli(*args, cwd=tmp_path)
     assert first.returncode == 0, first.stderr
     assert "8 trials run, 0 already done, of 8" in first.stderr
-    assert first.stdout.startswith("### Leaderboard") and "| a | precision |" in first.stdout
+    assert first.stdout.startswith("**Summary.** ") and "| a | precision |" in first.stdout
     assert (out / "report.html").is_file() and not (out / "success.png").exists()
     again = _cli(*args, "--no-report", "--backend", "serial", cwd=tmp_path)
     assert again.returncode == 0 and "0 trials run, 8 already done, of 8" in again.stderr
@@ -132,3 +138,20 @@ def test_auto_protocol_follows_the_ycb_root(monkeypatch: pytest.MonkeyPatch) -> 
         pytest.skip(f"no YCB data root at {ycb}")
     monkeypatch.setenv(ENV_YCB, str(ycb))
     assert resolve_protocol_name("auto")[0] == "paper"
+
+
+def test_bench_refuses_a_bumped_planner_then_reruns_it(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    args = ("bench", "--protocol", "smoke", "--planners", "a,b", "--out", str(out),
+            "--trial-fn", SYNTHETIC, "--backend", "serial", "--no-progress", "--no-report")  # fmt: skip
+    assert _cli(*args, cwd=tmp_path).returncode == 0
+    bumped = (*args, "--planner-kwargs", '{"a": {"version": "synthetic-2"}}')
+    refused = _cli(*bumped, cwd=tmp_path)
+    assert refused.returncode == 1 and refused.stdout == ""
+    assert "holds 4 trials of planner 'a' identity " in refused.stderr
+    assert "version synthetic-1 -> synthetic-2" in refused.stderr
+    assert "run again with --rerun-changed" in refused.stderr
+    rerun = _cli(*bumped, "--rerun-changed", cwd=tmp_path)
+    assert rerun.returncode == 0, rerun.stderr
+    assert "4 trials run, 4 already done, of 8" in rerun.stderr
+    assert "planner 'a' changed: moved its 4 earlier trials to" in rerun.stderr

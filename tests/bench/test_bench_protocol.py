@@ -130,9 +130,7 @@ def test_paper_protocols() -> None:
         ("ycb-all-floating", {"object_set": "ycb-all", "env_id": "GraspTypeFloating-v0"}),
     ],
 )
-def test_large_protocols_are_the_paper_protocol_with_few_changes(
-    name: str, changes: dict
-) -> None:
+def test_large_protocols_are_the_paper_protocol_with_few_changes(name: str, changes: dict) -> None:
     # derived from the paper protocol object: every other field (version, seeds, trial settings,
     # camera, physics) follows it, and the hash tells them apart
     paper, large = get_protocol("paper").to_dict(), get_protocol(name).to_dict()

@@ -23,10 +23,15 @@ EXTENSIONS = {"md": "md", "csv": "csv", "json": "json", "latex": "tex"}
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory: pytest.TempPathFactory) -> Report:
+def results_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("golden")
     write_golden_results(out)
-    return build_report(read_results(out))
+    return out
+
+
+@pytest.fixture(scope="module")
+def report(results_dir: Path) -> Report:
+    return build_report(read_results(results_dir))
 
 
 @pytest.mark.parametrize("fmt", sorted(EXTENSIONS))
@@ -42,11 +47,40 @@ def test_gaps_are_gaps(report: Report) -> None:
     # my-planner never ran the mug: its mug column and its "All" are gaps, not averages.
     assert report.cells[("my-planner", "precision", "builtin/mug")].success == Missing(0, 2)
     assert report.cells[("my-planner", "precision", "All")].success == Missing(16, 18)
-    # heuristic power lacks one pitcher pose.
-    assert report.cells[("heuristic", "power", "Pitcher")].success == Missing(1, 2)
+    # its power row also lacks one pitcher pose.
+    assert report.cells[("my-planner", "power", "Pitcher")].success == Missing(1, 2)
     assert isinstance(report.cells[("heuristic", "precision", "All")].success, Rate)
     md = render_table(report.tables["leaderboard"], "md")
-    assert "| my-planner | precision | — (16/18) |" in md
+    assert "| — | my-planner | precision | — (16/18) |" in md  # and not ranked
+
+
+def test_ranking_order_ceiling_and_achievable(report: Report, results_dir: Path) -> None:
+    ranking = report.ranking
+    assert ranking is not None
+    assert ranking.order == ("type-aware", "type-free", "heuristic", "my-planner", "oracle")
+    assert [r.rank for r in ranking.rows] == [1, 2, 3, None, None]
+    assert ranking.privileged == ("oracle",) and ranking.rows[-1].ceiling
+    # achievable cells are the oracle's successes; each row's success is counted on those only
+    records = read_results(results_dir).records
+    cells = {(r.object_id, r.pose_index, r.requested_type) for r in records
+             if r.planner == "oracle" and r.success}  # fmt: skip
+    assert ranking.achievable == cells and 0 < len(cells) < 36
+    for row in ranking.ranked():
+        on = [r for r in records if r.planner == row.planner
+              and (r.object_id, r.pose_index, r.requested_type) in cells]  # fmt: skip
+        assert row.achievable == Rate(sum(r.success for r in on), len(cells))
+    # adjacent rows are compared on their 36 paired trials (2 types x 9 objects x 2 poses)
+    first = ranking.rows[0].vs_next
+    assert first is not None and (first.planner_a, first.planner_b) == ("type-aware", "type-free")
+    assert first.n_pairs == 36 and ranking.rows[2].vs_next is None
+    assert report.summary.startswith("type-aware leads golden with 75.0 % success")
+
+
+def test_stand_ins_are_labelled_as_stand_ins(report: Report) -> None:
+    assert report.labels["builtin/juice_box"] == "Juice box (stand-in)"
+    assert report.labels["001_chips_can"] == "Pringles (stand-in)"  # a generated cylinder
+    assert report.labels["006_mustard_bottle"] == "Mustard"  # the YCB scan itself
+    assert report.labels["builtin/mug"] == "builtin/mug"
 
 
 def test_json_is_machine_readable(report: Report) -> None:
@@ -55,16 +89,17 @@ def test_json_is_machine_readable(report: Report) -> None:
     assert list(data["objects"]) == list(GOLDEN_IDS)
     row = data["tables"]["leaderboard"]["rows"][0]
     assert row["planner"] == "type-aware" and row["success"]["n"] == 18
-    assert data["tables"]["leaderboard"]["columns"][2]["header"] == "success % [95% CI] ↑"
-    assert data["tables"]["leaderboard"]["columns"][6]["header"] == "planning time [s] ↓"
+    headers = [c["header"] for c in data["tables"]["leaderboard"]["columns"]]
+    assert headers[3] == "success % [95% CI] ↑" and "planning time [s] ↓" in headers
+    assert data["summary"] == report.summary
+    assert data["tables"]["ranking"]["rows"][0]["rank"] == "1"
 
 
 def test_paper_columns_follow_the_figures(report: Report) -> None:
     assert report.columns() == [
-        "Lego", "Mustard", "Pitcher", "Pringles", "Soft scrub", "Toy plane", "Juice box",
-        "Max gel", "builtin/mug", "All",
+        "Lego", "Mustard", "Pitcher", "Pringles (stand-in)", "Soft scrub", "Toy plane",
+        "Juice box (stand-in)", "Max gel (stand-in)", "builtin/mug", "All",
     ]  # fmt: skip
-    assert report.planners == ("type-aware", "heuristic", "my-planner")
 
 
 def test_unknown_format(report: Report) -> None:
