@@ -142,8 +142,8 @@ def test_auto_protocol_follows_the_ycb_root(monkeypatch: pytest.MonkeyPatch) -> 
 
 def test_bench_refuses_a_bumped_planner_then_reruns_it(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    args = ("bench", "--protocol", "smoke", "--planners", "a,b", "--out", str(out),
-            "--trial-fn", SYNTHETIC, "--backend", "serial", "--no-progress", "--no-report")  # fmt: skip
+    args = ("bench", "--protocol", "smoke", "--planners", "a,b", "--out", str(out), "--trial-fn",
+            SYNTHETIC, "--backend", "serial", "--no-progress", "--no-report")  # fmt: skip
     assert _cli(*args, cwd=tmp_path).returncode == 0
     bumped = (*args, "--planner-kwargs", '{"a": {"version": "synthetic-2"}}')
     refused = _cli(*bumped, cwd=tmp_path)

@@ -106,7 +106,7 @@ def test_changed_kwargs_or_model_file_are_refused(
     with pytest.raises(PlannerChangedError, match=r'kwargs \{"model_path":".*"\} -> .*"noise":0.5'):
         _run(out, {"model_path": str(model), "noise": 0.5})
     model.write_bytes(b"weights v2")  # retrained in place: same path, same kwargs
-    with pytest.raises(PlannerChangedError, match="model_sha256 [0-9a-f]{12} -> [0-9a-f]{12}"):
+    with pytest.raises(PlannerChangedError, match=r"model_sha256 [0-9a-f]{12} -> [0-9a-f]{12}"):
         _run(out, {"model_path": str(model)})
 
 

@@ -181,8 +181,7 @@ def test_schema_1_results_are_read_but_not_extended(tmp_path: Path) -> None:
     for data in records:
         data = {k: v for k, v in data.items() if k != "planner_identity"}
         old.append({**data, "schema_version": 1})
-    with ResultStore.open(tmp_path, SMOKE, IDS) as store:
-        pass
+    ResultStore.open(tmp_path, SMOKE, IDS).close()  # a header only
     with open(tmp_path / RESULTS_FILE, "a", encoding="utf-8") as fh:
         fh.writelines(canonical_json(r) + "\n" for r in old)
     assert [r.to_dict() for r in read_results(tmp_path).records] == old  # reports still work
