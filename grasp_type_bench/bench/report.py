@@ -54,8 +54,9 @@ def write_report(
     """Compute the report of ``results_dir`` and write it into ``out_dir`` (default: the same).
 
     Writes ``report.{md,json,tex,csv}`` (all tables; the CSV separates tables with ``# name``
-    lines), ``<table>.csv`` per table, with ``plots`` the charts ``success.{png,svg}`` and
-    ``correct_execution.{png,svg}``, and ``report.html`` (self-contained).
+    lines), ``<table>.csv`` per table, with ``plots`` the charts ``success.{png,svg}``,
+    ``correct_execution.{png,svg}`` and, with enough trials per object,
+    ``success_per_object.{png,svg}`` (:mod:`.plots`), and ``report.html`` (self-contained).
     """
     report = load_report(results_dir, label_overrides)
     out = Path(out_dir) if out_dir is not None else Path(results_dir)
@@ -67,13 +68,11 @@ def write_report(
         paths[f"{name}.csv"] = _write(out / f"{name}.csv", render_table(table, "csv"))
     charts: dict[str, bytes] = {}
     if plots:
-        from grasp_type_bench.bench.plots import write_plots
+        from grasp_type_bench.bench.plots import chart_names, write_plots
 
         written = write_plots(report, out)
         paths.update(written)
-        charts = {
-            name: written[f"{name}.png"].read_bytes() for name in ("success", "correct_execution")
-        }
+        charts = {name: written[f"{name}.png"].read_bytes() for name in chart_names(report)}
     from grasp_type_bench.bench.html_report import render_html
 
     paths["report.html"] = _write(out / "report.html", render_html(report, charts))
