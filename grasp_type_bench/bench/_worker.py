@@ -1,6 +1,6 @@
 """What runs inside a benchmark worker process.
 
-Workers run with one thread per math library (FINDINGS.md: spare threads steal the other core).
+Workers run with one thread per math library (spare BLAS/OpenMP threads steal the other core).
 OpenBLAS and OpenMP read these variables when they load, and ``import grasp_type_bench`` already
 loads numpy, so the backends put :data:`THREAD_ENV` into the environment the worker processes
 start with; :func:`init_worker` repeats it for libraries loaded later.

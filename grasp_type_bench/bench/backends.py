@@ -157,11 +157,11 @@ class _LocalPool:
                 if code is not None:
                     raise BenchmarkRunError(_DIED.format(detail=f": exit code {code}"))
             return []
-        out = []
-        for conn in ready:
-            wid = by_conn[conn]  # type: ignore[index]
+        out: list[tuple[int, tuple[Any, ...]]] = []
+        for ready_conn in ready:
+            wid = by_conn[ready_conn]
             try:
-                out.append((wid, conn.recv()))  # type: ignore[union-attr]
+                out.append((wid, self.conns[wid].recv()))
             except (EOFError, OSError):
                 self.procs[wid].join(timeout=5)
                 code = self.procs[wid].exitcode

@@ -1,6 +1,6 @@
 """Benchmark metrics, computed from trial records (never from stored averages).
 
-Per (planner, requested type) and per object or ``"All"`` (REFERENCE.md §5 and §7):
+Per (planner, requested type) and per object or ``"All"`` (the paper's Sec. IV-B metrics):
 
 * success rate: successful lifts with the requested type / trials, Wilson 95 % CI;
 * lift-only rate: successful lifts / trials;

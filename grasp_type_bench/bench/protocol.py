@@ -1,6 +1,6 @@
 """Benchmark protocols: frozen, versioned, hashed specifications of what a benchmark run does.
 
-A protocol fixes everything that makes success rates comparable (REFERENCE.md §8): the objects,
+A protocol fixes everything that makes success rates comparable: the objects,
 how many seeded poses each gets, the grasp types, trials per cell, the base seed, the physics
 protocol, the env id, the spawn region, and the env's trial settings (``TrialConfig``: timing,
 closing controller, thresholds) and camera, written out in full, so a change of the package's
@@ -81,7 +81,7 @@ class SpawnRegion:
     Attributes:
         center_xy: Centre of the region [m], world x and y.
         size_xy: Extent of the region along world x and y [m]. The paper's test region is
-            0.4 × 0.4 m (REFERENCE.md §3).
+            0.4 × 0.4 m.
         yaw_range: Range of the object's yaw about world z [rad], sampled uniformly.
     """
 

@@ -35,7 +35,7 @@ __all__ = ["SYNTHETIC_PLANNER_VERSION", "planner_identity", "synthetic_trial"]
 
 SYNTHETIC_PLANNER_VERSION = "synthetic-1"
 _NO_LIFT_REASONS = ("unreachable", "approach_collision", "no_contact", "lift_failed")
-#: Simulated duration of one trial [s]: ~1850 steps of 2 ms (FINDINGS.md, a full trial).
+#: Simulated duration of one trial [s]: ~1850 steps of 2 ms (a full trial under physics ``v0``).
 _SIM_TIME_S = 3.7
 
 
