@@ -9,8 +9,13 @@ cache). Reported per run:
 * wall time of ``run_benchmark`` [s] and trials/s;
 * CPU time of this process and of its worker processes (``RUSAGE_CHILDREN``) [s];
 * time inside ``mujoco.mj_step`` summed over all trials (each worker wraps ``mj_step`` through
-  :func:`timed_trial`, which also counts the depth renders and perception runs), and its share of
-  the total CPU time: the issue's "CPU in physics";
+  :func:`timed_trial`, which also counts the depth renders and perception runs), as wall time and
+  as the calling thread's CPU time, and the CPU time's share of the total CPU time of the run
+  (parent and workers, start-up included): the issue's "CPU in physics" (CPU over CPU, so other
+  jobs on the machine do not inflate it, as they do the wall time inside ``mj_step``), and the
+  CPU time in the learned planners' MAP inference (``infer_grasp``) and in the arm's IK
+  (``ArmIK.solve``, which calls no ``mj_step``), the two other large shares;
+* depth renders, perception runs and scene compiles (over all workers);
 * the speed-up of each worker count over the first one.
 
 The machine's load average is printed before and after each run: on a shared machine the wall
@@ -30,6 +35,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS", "MKL_N
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse  # noqa: E402
+import inspect  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import resource  # noqa: E402
@@ -39,7 +45,15 @@ from collections.abc import Mapping  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
-_COUNTERS = {"mj_step_s": 0.0, "renders": 0, "perceptions": 0}
+_COUNTERS = {
+    "mj_step_s": 0.0,
+    "mj_step_cpu_s": 0.0,
+    "map_cpu_s": 0.0,
+    "ik_cpu_s": 0.0,
+    "renders": 0,
+    "perceptions": 0,
+    "scene_builds": 0,
+}
 _PATCHED = False
 
 
@@ -50,14 +64,16 @@ def _patch() -> None:
         return
     import mujoco
 
+    from grasp_type_bench.envs import scene_cache
     from grasp_type_bench.perception import features
     from grasp_type_bench.sim import camera
 
     step = mujoco.mj_step
 
     def timed_step(m: Any, d: Any, nstep: int = 1) -> None:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         step(m, d, nstep)
+        _COUNTERS["mj_step_cpu_s"] += time.thread_time() - c0  # robust to other jobs' load
         _COUNTERS["mj_step_s"] += time.perf_counter() - t0
 
     mujoco.mj_step = timed_step
@@ -68,14 +84,45 @@ def _patch() -> None:
         return render(self, data)
 
     camera.DepthCamera.render = counted_render  # type: ignore[method-assign]
-    extract = features._extract
+    extract = getattr(features, "_extract", None)
 
     def counted_extract(*args: Any, **kwargs: Any) -> Any:
         _COUNTERS["perceptions"] += 1
+        assert extract is not None
         return extract(*args, **kwargs)
 
-    features._extract = counted_extract  # type: ignore[assignment]
+    if hasattr(features, "_extract"):  # older checkouts have no perception memo: not counted
+        features._extract = counted_extract
+    build = scene_cache.build_model
+
+    def counted_build(*args: Any, **kwargs: Any) -> Any:
+        _COUNTERS["scene_builds"] += 1
+        return build(*args, **kwargs)
+
+    scene_cache.build_model = counted_build  # type: ignore[assignment]
+    _time_cpu("grasp_type_bench.learning.planner", "infer_grasp", "map_cpu_s")
+    _time_cpu("grasp_type_bench.sim.ik", "ArmIK.solve", "ik_cpu_s")
     _PATCHED = True
+
+
+def _time_cpu(module_name: str, attr: str, counter: str) -> None:
+    """Add the calling thread's CPU time inside ``module.attr`` (``Class.method``) to a counter."""
+    import importlib
+
+    owner: Any = importlib.import_module(module_name)
+    *path, name = attr.split(".")
+    for part in path:
+        owner = getattr(owner, part)
+    inner = getattr(owner, name)
+
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        c0 = time.thread_time()
+        try:
+            return inner(*args, **kwargs)
+        finally:
+            _COUNTERS[counter] += time.thread_time() - c0
+
+    setattr(owner, name, timed)
 
 
 def timed_trial(task: Mapping[str, Any]) -> dict[str, Any]:
@@ -96,14 +143,22 @@ def _cpu() -> tuple[float, float]:
 
 
 def run_once(
-    protocol: str, planners: list[str], workers: int, objects: list[str] | None
+    protocol: str,
+    planners: list[str],
+    workers: int,
+    objects: list[str] | None,
+    keep: str | None = None,
 ) -> dict[str, Any]:
     from grasp_type_bench.bench import read_results, run_benchmark
 
     load0 = os.getloadavg()
-    with tempfile.TemporaryDirectory(prefix="bench_runner_") as out:
+    with tempfile.TemporaryDirectory(prefix="bench_runner_") as tmp:
+        out = keep or tmp
         cpu0 = _cpu()
         t0 = time.perf_counter()
+        options: dict[str, Any] = {"objects": objects}
+        if "prepare" in inspect.signature(run_benchmark).parameters:
+            options["prepare"] = True  # (absent in older checkouts: measured the same way)
         summary = run_benchmark(
             protocol,
             planners,
@@ -111,8 +166,7 @@ def run_once(
             backend="local",
             workers=workers,
             trial_fn="bench_runner:timed_trial",
-            objects=objects,
-            prepare=True,
+            **options,
         )
         wall = time.perf_counter() - t0
         cpu1 = _cpu()
@@ -128,9 +182,13 @@ def run_once(
         "cpu_parent_s": round(cpu_self, 2),
         "cpu_workers_s": round(cpu_children, 2),
         "mj_step_s": round(sums["mj_step_s"], 2),
-        "physics_share_of_cpu": round(sums["mj_step_s"] / total_cpu, 3),
+        "mj_step_cpu_s": round(sums["mj_step_cpu_s"], 2),
+        "physics_share_of_cpu": round(sums["mj_step_cpu_s"] / total_cpu, 3),
+        "map_inference_cpu_s": round(sums["map_cpu_s"], 2),
+        "arm_ik_cpu_s": round(sums["ik_cpu_s"], 2),
         "renders": int(sums["renders"]),
         "perceptions": int(sums["perceptions"]),
+        "scene_builds": int(sums["scene_builds"]),
         "load_before": [round(x, 2) for x in load0],
         "load_after": [round(x, 2) for x in os.getloadavg()],
     }
@@ -144,6 +202,9 @@ def main() -> None:
     parser.add_argument("--objects", default=None, help="comma-separated subset of object ids")
     parser.add_argument("--no-warmup", action="store_true", help="measure a cold mesh cache")
     parser.add_argument("--json", default=None, help="write the results here")
+    parser.add_argument(
+        "--keep", default=None, help="results directory of the last run (default: a temporary one)"
+    )
     args = parser.parse_args()
     import sys
 
@@ -154,16 +215,17 @@ def main() -> None:
     planners = [p for p in args.planners.split(",") if p]
     objects = [o for o in args.objects.split(",")] if args.objects else None
     counts = [int(w) for w in args.workers.split(",")]
-    if not args.no_warmup:  # fills the mesh cache; one pose of one object
-        from grasp_type_bench.bench.prepare import prepare_object, prepare_tasks
+    if not args.no_warmup:  # fills the mesh cache: loads every object of the protocol once
         from grasp_type_bench.bench.protocol import get_protocol
         from grasp_type_bench.bench.runner import resolve_object_ids
+        from grasp_type_bench.objects import load_object
 
-        for task in prepare_tasks(resolve_object_ids(get_protocol(args.protocol))):
-            prepare_object(task)
+        for object_id in resolve_object_ids(get_protocol(args.protocol)):
+            load_object(object_id)
     rows = []
-    for workers in counts:
-        row = run_once(args.protocol, planners, workers, objects)
+    for i, workers in enumerate(counts):
+        keep = args.keep if i == len(counts) - 1 else None
+        row = run_once(args.protocol, planners, workers, objects, keep)
         rows.append(row)
         print(json.dumps(row), flush=True)
     base = rows[0]["wall_s"]
@@ -174,7 +236,8 @@ def main() -> None:
             f"{row['wall_s']:.1f} s ({row['trials_per_s']:.2f}/s, x{row['speedup_over_first']:.2f}"
             f"), physics {100 * row['physics_share_of_cpu']:.0f} % of "
             f"{row['cpu_parent_s'] + row['cpu_workers_s']:.1f} CPU-s, {row['renders']} renders, "
-            f"{row['perceptions']} perceptions, load {row['load_before'][0]:.2f}"
+            f"{row['perceptions']} perceptions, {row['scene_builds']} scene builds, load "
+            f"{row['load_before'][0]:.2f}"
             f" -> {row['load_after'][0]:.2f}"
         )
     if args.json:

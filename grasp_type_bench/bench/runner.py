@@ -117,13 +117,36 @@ def make_task(
     ``planner_identity`` is the runner's; without one (``None`` in the task) the trial function
     records the identity of the planner it builds.
     """
+    return _task(
+        protocol,
+        (protocol.to_dict(), protocol.hash()),
+        planner,
+        requested_type,
+        object_id,
+        (pose_index, trial_index),
+        planner_kwargs,
+        None if planner_identity is None else planner_identity.to_dict(),
+    )
+
+
+def _task(
+    protocol: BenchmarkProtocol,
+    dict_and_hash: tuple[dict[str, Any], str],
+    planner: str,
+    requested_type: str,
+    object_id: str,
+    indices: tuple[int, int],
+    planner_kwargs: Mapping[str, Any] | None,
+    identity: dict[str, Any] | None,
+) -> dict[str, Any]:
+    pose_index, trial_index = indices
     return {
         "task_version": TASK_VERSION,
-        "protocol": protocol.to_dict(),
-        "protocol_hash": protocol.hash(),
+        "protocol": dict_and_hash[0],
+        "protocol_hash": dict_and_hash[1],
         "planner": planner,
         "planner_kwargs": dict(planner_kwargs or {}),
-        "planner_identity": None if planner_identity is None else planner_identity.to_dict(),
+        "planner_identity": identity,
         "requested_type": requested_type,
         "object_id": object_id,
         "pose_index": pose_index,
@@ -163,9 +186,20 @@ def enumerate_tasks(
             f"planner_kwargs for planners not run: {unknown}; running {list(planners)}"
         )
     kwargs = planner_kwargs or {}
-    ids = identities or {}
+    ids = {p: i.to_dict() for p, i in (identities or {}).items()}
+    # the protocol's dict and hash once (1-3 ms per task: seconds on paper-large)
+    shared = (protocol.to_dict(), protocol.hash())
     return [
-        make_task(protocol, planner, gtype, obj, pose, trial, kwargs.get(planner), ids.get(planner))
+        _task(
+            protocol,
+            shared,
+            planner,
+            gtype,
+            obj,
+            (pose, trial),
+            kwargs.get(planner),
+            ids.get(planner),
+        )
         for obj in object_ids
         for pose in range(protocol.poses_per_object)
         for planner in planners

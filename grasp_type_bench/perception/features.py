@@ -7,16 +7,16 @@ plus an upright, table-aligned box for the heuristic planner (:mod:`.table_box`)
 
 The pipeline is a deterministic function of its inputs (RANSAC is seeded by the config), and in a
 benchmark every planner and grasp type of one object pose perceives the same depth image, so
-:func:`extract_features` memoises its last :data:`MEMO_SIZE` results (without a PCA), keyed by a
-BLAKE2 digest of the image, intrinsics, camera pose and config; each call returns its own copy.
+:func:`extract_features` memoises its last :data:`MEMO_SIZE` results (without a PCA): a call whose
+config, intrinsics, camera pose and depth image equal a kept call's (compared exactly, element by
+element) gets a fresh copy of that result.
 """
 
 from __future__ import annotations
 
-import copy
-import hashlib
-from collections import OrderedDict
+import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,7 +35,8 @@ __all__ = ["Features", "extract_features"]
 _DEFAULT_CONFIG = PerceptionConfig()
 #: Results kept by the memo of :func:`extract_features`.
 MEMO_SIZE = 4
-_MEMO: OrderedDict[bytes, Features] = OrderedDict()
+#: (config, depth, intrinsics, camera pose, result), most recent last.
+_MEMO: list[tuple[PerceptionConfig, np.ndarray, np.ndarray, np.ndarray, Features]] = []
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,13 +67,34 @@ class Features:
     features: NDArray[np.float64] | None
 
 
-def _digest(arrays: tuple[np.ndarray, ...], config: PerceptionConfig) -> bytes:
-    h = hashlib.blake2b(repr(config).encode(), digest_size=20)
-    for arr in arrays:
-        a = np.ascontiguousarray(arr)
-        h.update(f"{a.dtype.str}{a.shape}".encode())
-        h.update(a.data)
-    return h.digest()
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and a.dtype == b.dtype and bool(np.array_equal(a, b))
+
+
+def _fresh(value: Any) -> Any:
+    """A copy of a result: new arrays, new (frozen) dataclasses; cheaper than ``deepcopy``."""
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        fields = {f.name: _fresh(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        return dataclasses.replace(value, **fields)
+    return value
+
+
+def _memoised(
+    depth: np.ndarray, intrinsics: np.ndarray, camera_pose: np.ndarray, config: PerceptionConfig
+) -> Features:
+    arrays = tuple(np.asarray(a) for a in (depth, intrinsics, camera_pose))
+    if not all(a.dtype.kind in "fiub" for a in arrays):  # let the pipeline say what is wrong
+        return _extract(depth, intrinsics, camera_pose, None, config)
+    for k, (cfg, d, i, p, result) in enumerate(_MEMO):
+        if cfg == config and _same(i, arrays[1]) and _same(p, arrays[2]) and _same(d, arrays[0]):
+            _MEMO.append(_MEMO.pop(k))
+            return _fresh(result)
+    result = _extract(depth, intrinsics, camera_pose, None, config)
+    _MEMO.append((config, *(a.copy() for a in arrays), result))  # type: ignore[arg-type]
+    del _MEMO[:-MEMO_SIZE]
+    return _fresh(result)
 
 
 def extract_features(
@@ -101,22 +123,7 @@ def extract_features(
             occluded).
     """
     if pca is None:
-        try:
-            arrays = (np.asarray(depth), np.asarray(intrinsics), np.asarray(camera_pose))
-            key = _digest(arrays, config) if all(a.dtype.kind in "fiub" for a in arrays) else None
-        except (TypeError, ValueError, BufferError):
-            key = None
-        if key is None:  # not numeric arrays: let the pipeline say what is wrong
-            return _extract(depth, intrinsics, camera_pose, None, config)
-        hit = _MEMO.get(key)
-        if hit is None:
-            hit = _extract(depth, intrinsics, camera_pose, None, config)
-            _MEMO[key] = hit
-            while len(_MEMO) > MEMO_SIZE:
-                _MEMO.popitem(last=False)
-        else:
-            _MEMO.move_to_end(key)
-        return copy.deepcopy(hit)
+        return _memoised(depth, intrinsics, camera_pose, config)
     return _extract(depth, intrinsics, camera_pose, pca, config)
 
 

@@ -185,6 +185,10 @@ def test_schema_1_results_are_read_but_not_extended(tmp_path: Path) -> None:
     with open(tmp_path / RESULTS_FILE, "a", encoding="utf-8") as fh:
         fh.writelines(canonical_json(r) + "\n" for r in old)
     assert [r.to_dict() for r in read_results(tmp_path).records] == old  # reports still work
+    from grasp_type_bench.bench.tables import build_report
+
+    ranking = build_report(read_results(tmp_path)).ranking
+    assert ranking is not None and ranking.rows[0].version == "synthetic-1 (no identity)"
     with pytest.raises(PlannerChangedError) as info:
         ResultStore.open(tmp_path, SMOKE, IDS, {"a": planner_identity("a", {})})
     assert "holds 4 trials of planner 'a' without a recorded identity (schema-1 records" in str(
