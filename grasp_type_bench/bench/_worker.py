@@ -127,8 +127,11 @@ def run_chunk(trial_fn: str | TrialFn, tasks: Sequence[Mapping[str, Any]]) -> di
     return {"records": records, "error": None}
 
 
-def worker_main(conn: Any, parent_pid: int) -> None:
+def worker_main(conn: Any, parent_pid: int, preload: str | None = None) -> None:
     """A local-backend worker: run the chunks the parent sends over ``conn``, one at a time.
+
+    ``preload`` (``"module:function"``) is imported first, and its module's ``warm_up()``
+    called if it has one; a failure there is left for the first chunk to report.
 
     Protocol (pickled tuples over a duplex pipe): the worker sends ``("ready",)``; the parent
     answers ``(fn_spec, tasks)`` or ``None`` (stop). For each task the worker sends
@@ -138,6 +141,14 @@ def worker_main(conn: Any, parent_pid: int) -> None:
     """
     init_worker(parent_pid)
     fns: dict[Any, Callable[..., Any]] = {}
+    if preload is not None:
+        try:
+            fns[preload] = resolve_trial_fn(preload)
+            warm_up = getattr(importlib.import_module(preload.partition(":")[0]), "warm_up", None)
+            if callable(warm_up):
+                warm_up()
+        except Exception:  # reported with its traceback when the first chunk resolves it
+            fns.pop(preload, None)
     try:
         conn.send(("ready",))
         while True:

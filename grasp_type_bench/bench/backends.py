@@ -34,7 +34,14 @@ from grasp_type_bench.bench.errors import BenchmarkRunError
 from grasp_type_bench.bench.scheduler import AffinityScheduler
 from grasp_type_bench.errors import ConfigError
 
-__all__ = ["BACKENDS", "THREAD_ENV", "Prepare", "default_workers", "iter_chunk_results"]
+__all__ = [
+    "BACKENDS",
+    "THREAD_ENV",
+    "LocalPool",
+    "Prepare",
+    "default_workers",
+    "iter_chunk_results",
+]
 
 #: Names accepted by ``run_benchmark(backend=...)`` and ``--backend``.
 BACKENDS: tuple[str, ...] = ("local", "ray", "serial")
@@ -65,6 +72,7 @@ def iter_chunk_results(
     workers: int | None = None,
     address: str | None = None,
     prepare: Prepare | None = None,
+    pool: LocalPool | None = None,
 ) -> Iterator[dict[str, Any]]:
     """Run every chunk on ``backend``; yield events (module docstring) as results arrive.
 
@@ -77,6 +85,8 @@ def iter_chunk_results(
         workers: Worker processes for ``"local"`` (default: :func:`default_workers`).
         address: Ray cluster address for ``"ray"`` (default: start a local one).
         prepare: Tasks to run, each alone, before any chunk (see the module docstring).
+        pool: For ``"local"``: workers started earlier (:class:`LocalPool`, e.g. while the
+            caller was still preparing the tasks); this call closes it. None: start them here.
     """
     if backend not in BACKENDS:
         close = difflib.get_close_matches(str(backend), BACKENDS, n=1)
@@ -87,7 +97,7 @@ def iter_chunk_results(
     if backend == "serial":
         return _iter_serial(chunks, trial_fn, prepare)
     if backend == "local":
-        return _iter_local(chunks, trial_fn, workers or default_workers(), prepare)
+        return _iter_local(chunks, trial_fn, workers or default_workers(), prepare, pool)
     return _iter_ray(chunks, trial_fn, address, prepare)
 
 
@@ -125,10 +135,17 @@ def _thread_env() -> Iterator[None]:
                 os.environ[key] = value
 
 
-class _LocalPool:
-    """Worker processes, one duplex pipe each; the parent decides what each runs next."""
+class LocalPool:
+    """Worker processes, one duplex pipe each; the parent decides what each runs next.
 
-    def __init__(self, n_workers: int) -> None:
+    Args:
+        n_workers: Processes to start (now).
+        preload: A trial function ``"module:function"`` each worker imports at once (and whose
+            module's ``warm_up()`` it calls, if there is one), so that the imports run while the
+            parent is still busy, not after the first task arrives.
+    """
+
+    def __init__(self, n_workers: int, preload: str | None = None) -> None:
         context = multiprocessing.get_context("spawn")
         self.procs: dict[int, Any] = {}
         self.conns: dict[int, Any] = {}
@@ -137,7 +154,7 @@ class _LocalPool:
                 parent_end, child_end = context.Pipe(duplex=True)
                 proc = context.Process(
                     target=worker_main,
-                    args=(child_end, os.getpid()),
+                    args=(child_end, os.getpid(), preload),
                     name=f"grasp-type-bench-worker-{wid}",
                     daemon=True,
                 )
@@ -185,13 +202,19 @@ class _LocalPool:
 
 
 def _iter_local(
-    chunks: Sequence[Chunk], trial_fn: str | TrialFn, workers: int, prepare: Prepare | None
+    chunks: Sequence[Chunk],
+    trial_fn: str | TrialFn,
+    workers: int,
+    prepare: Prepare | None,
+    started: LocalPool | None = None,
 ) -> Iterator[dict[str, Any]]:
     prep_fn, prep_tasks = prepare if prepare is not None else ("", ())
     n_workers = min(workers, max(len(chunks), len(prep_tasks)))
     if n_workers < 1:
+        if started is not None:
+            started.close()
         return
-    pool = _LocalPool(n_workers)
+    pool = started if started is not None else LocalPool(n_workers)
     prep_queue = deque([task] for task in prep_tasks)
     prep_running: set[int] = set()
     waiting: list[int] = []  # workers done with preparing while others still prepare

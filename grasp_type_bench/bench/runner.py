@@ -22,13 +22,13 @@ from pathlib import Path
 from typing import Any
 
 from grasp_type_bench.bench._worker import TrialFn, resolve_trial_fn
-from grasp_type_bench.bench.backends import default_workers, iter_chunk_results
+from grasp_type_bench.bench.backends import LocalPool, default_workers, iter_chunk_results
 from grasp_type_bench.bench.errors import BenchmarkRunError, RecordSchemaError
 from grasp_type_bench.bench.identity import PlannerIdentity, identity_fn_for
 from grasp_type_bench.bench.progress import RunProgress
 from grasp_type_bench.bench.protocol import BenchmarkProtocol, get_protocol
 from grasp_type_bench.bench.records import TrialKey, TrialRecord
-from grasp_type_bench.bench.store import ResultStore
+from grasp_type_bench.bench.store import RESULTS_FILE, ResultStore
 from grasp_type_bench.errors import ConfigError
 
 __all__ = [
@@ -298,11 +298,52 @@ def run_benchmark(
     """
     start = time.perf_counter()
     proto = get_protocol(protocol) if isinstance(protocol, str) else protocol
+    fn = trial_fn if trial_fn is not None else DEFAULT_TRIAL_FN
+    pool = None
+    if backend == "local" and not (Path(out_dir) / RESULTS_FILE).exists():
+        # a fresh run: start the workers now, so that their imports overlap the parent's
+        # planner builds and task enumeration (seconds of a short run's wall time)
+        pool = LocalPool(_check_workers(workers), preload=fn if isinstance(fn, str) else None)
+    try:
+        return _run(
+            proto, planners, out_dir, backend, workers, fn, progress, start, pool,
+            objects=objects, planner_kwargs=planner_kwargs, address=address,
+            object_resolver=object_resolver, rerun_changed=rerun_changed, prepare=prepare,
+        )  # fmt: skip
+    finally:
+        if pool is not None:
+            pool.close()
+
+
+def _check_workers(workers: int | None) -> int:
+    if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
+        raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
+    return int(workers or default_workers())
+
+
+def _run(
+    proto: BenchmarkProtocol,
+    planners: Sequence[str],
+    out_dir: str | os.PathLike[str],
+    backend: str,
+    workers: int | None,
+    fn: TrialFn | str,
+    progress: bool,
+    start: float,
+    pool: LocalPool | None,
+    *,
+    objects: Sequence[str] | None,
+    planner_kwargs: Mapping[str, Mapping[str, Any]] | None,
+    address: str | None,
+    object_resolver: ObjectResolver | str | None,
+    rerun_changed: bool,
+    prepare: bool | None,
+) -> RunSummary:
     object_ids = resolve_object_ids(proto, object_resolver)
     selected = _select_objects(object_ids, objects)
     kwargs = planner_kwargs or {}
     enumerate_tasks(proto, planners, selected[:1], planner_kwargs)  # names and kwargs keys first
-    identity_fn = identity_fn_for(None if trial_fn in (None, DEFAULT_TRIAL_FN) else trial_fn)
+    identity_fn = identity_fn_for(None if fn == DEFAULT_TRIAL_FN else fn)
     identities = {p: identity_fn(p, dict(kwargs.get(p) or {})) for p in planners}
     tasks = enumerate_tasks(proto, planners, selected, planner_kwargs, identities)
     with ResultStore.open(out_dir, proto, object_ids, identities, rerun_changed) as store:
@@ -310,7 +351,6 @@ def run_benchmark(
         todo = [t for t in tasks if task_key(t) not in done]
         n_workers = 1 if backend == "serial" else (workers or default_workers())
         chunks = group_tasks(todo, min_chunks=n_workers)
-        fn = trial_fn if trial_fn is not None else DEFAULT_TRIAL_FN
         phase = None
         if todo and (fn == DEFAULT_TRIAL_FN if prepare is None else prepare):
             from grasp_type_bench.bench.prepare import PREPARE_FN, prepare_tasks
@@ -318,7 +358,7 @@ def run_benchmark(
             prep = prepare_tasks(sorted({str(t["object_id"]) for t in todo}, key=selected.index))
             phase = (PREPARE_FN, prep) if prep else None
         run = _Execution(store, progress, min(n_workers, max(1, len(chunks))))
-        run.execute(backend, chunks, fn, workers, address, phase)
+        run.execute(backend, chunks, fn, workers, address, phase, pool)
         summary = RunSummary(
             out_dir=Path(out_dir),
             results_path=store.path,
@@ -365,11 +405,12 @@ class _Execution:
         workers: int | None,
         address: str | None,
         prepare: Any,
+        pool: LocalPool | None,
     ) -> None:
         by_key = {task_key(t): t for chunk in chunks for t in chunk}
         total = len(by_key)
         events = iter_chunk_results(
-            backend, chunks, trial_fn, workers=workers, address=address, prepare=prepare
+            backend, chunks, trial_fn, workers=workers, address=address, prepare=prepare, pool=pool
         )
         n_prep = len(prepare[1]) if prepare else 0
         prep_bar = RunProgress(

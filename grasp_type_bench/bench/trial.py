@@ -31,7 +31,7 @@ from grasp_type_bench.envs.grasp_type_env import GraspTypeEnv
 from grasp_type_bench.errors import GraspTypeBenchError, InvalidActionError, SegmentationError
 from grasp_type_bench.grasp_types import parse_grasp_type
 
-__all__ = ["run_trial"]
+__all__ = ["run_trial", "warm_up"]
 
 _ENVS: dict[str, gym.Env] = {}
 _PLANNERS: dict[str, tuple[Any, dict[str, Any]]] = {}
@@ -66,6 +66,14 @@ def _get_env(protocol: BenchmarkProtocol, object_id: str) -> gym.Env:
         )
         _ENVS[key] = env
     return env
+
+
+def warm_up() -> None:
+    """Import what a first trial needs (the planner registry with its built-in planners), so
+    that a worker does it while the parent is still preparing the run."""
+    from grasp_type_bench.planners import available_planners
+
+    available_planners()
 
 
 def env_execution_protocol(protocol: BenchmarkProtocol) -> dict[str, Any]:
