@@ -48,6 +48,7 @@ READABLE_SCHEMA_VERSIONS: tuple[int, ...] = (1, 2)
 FAILURE_REASONS: tuple[str, ...] = (
     "none",
     "unreachable",
+    "pregrasp_collision",
     "approach_collision",
     "no_contact",
     "lift_failed",

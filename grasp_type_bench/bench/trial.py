@@ -52,17 +52,23 @@ def _env_kwargs(protocol: BenchmarkProtocol) -> dict[str, Any]:
         "physics": protocol.physics_protocol,
         "trial": dict(protocol.trial or {}),
         "camera": dict(protocol.camera or {}),
+        "placement": protocol.placement,
     }
 
 
-def _get_env(protocol: BenchmarkProtocol, object_id: str) -> gym.Env:
+def _get_env(protocol: BenchmarkProtocol, object_id: str, privileged: bool = False) -> gym.Env:
     kwargs = _env_kwargs(protocol)
-    key = json.dumps([protocol.env_id, kwargs], sort_keys=True)
+    # privileged planners get an env of their own: the ground truth never reaches another one
+    key = json.dumps([protocol.env_id, kwargs, privileged], sort_keys=True)
     env = _ENVS.get(key)
     if env is None:
         # the terminal observation is never read here: skip its render
         env = gym.make(
-            protocol.env_id, object_ids=[object_id], final_observation="initial", **kwargs
+            protocol.env_id,
+            object_ids=[object_id],
+            final_observation="initial",
+            privileged=privileged,
+            **kwargs,
         )
         _ENVS[key] = env
     return env
@@ -74,6 +80,12 @@ def warm_up() -> None:
     from grasp_type_bench.planners import available_planners
 
     available_planners()
+
+
+def is_privileged(planner: Any) -> bool:
+    """Whether a planner declares that it needs the trial's ground truth (``privileged = True``):
+    the bench then passes ``privileged=info["privileged"]`` to its ``plan``; to no other."""
+    return getattr(planner, "privileged", False) is True
 
 
 def env_execution_protocol(protocol: BenchmarkProtocol) -> dict[str, Any]:
@@ -127,10 +139,12 @@ def _get_planner(
     return entry
 
 
-def _observe(env: gym.Env, object_id: str, pose_seed: int) -> dict[str, np.ndarray]:
-    # the trials of one pose share one render (the reset itself is repeated in full)
-    obs, _info = env.reset(seed=pose_seed, options={"object": object_id, "reuse_observation": True})
-    return obs
+def _observe(
+    env: gym.Env, object_id: str, pose_seed: int
+) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    # the trials of one pose share one render; the reset itself is repeated in full, so each
+    # trial (and a privileged planner's ground truth) starts from the identical, fresh state
+    return env.reset(seed=pose_seed, options={"object": object_id, "reuse_observation": True})
 
 
 def _asset_hashes(env: gym.Env, object_id: str) -> dict[str, str]:
@@ -148,11 +162,16 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     protocol = _protocol(task)
     object_id = str(task["object_id"])
     requested = parse_grasp_type(task["requested_type"])
-    env = _get_env(protocol, object_id)
-    obs = _observe(env, object_id, int(task["pose_seed"]))
     planner, identity = _get_planner(
         str(task["planner"]), task.get("planner_kwargs") or {}, task.get("planner_identity")
     )
+    privileged = is_privileged(planner)
+    env = _get_env(protocol, object_id, privileged)
+    obs, info = _observe(env, object_id, int(task["pose_seed"]))
+    if privileged and "privileged" not in info:
+        raise GraspTypeBenchError(
+            f"planner {task['planner']!r} is privileged but its env gave no ground truth"
+        )
     _check_planner_env(planner, protocol, str(task["protocol_hash"]))
     planner.reset(seed=int(task["planner_seed"]))
     record: dict[str, Any] = {
@@ -181,7 +200,10 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     }
     t_plan = time.perf_counter()
     try:
-        plan = planner.plan(obs, grasp_type=requested)
+        if privileged:
+            plan = planner.plan(obs, grasp_type=requested, privileged=info["privileged"])
+        else:
+            plan = planner.plan(obs, grasp_type=requested)
     except SegmentationError as exc:
         record.update(failure_reason="segmentation_failed", diagnostics={"error": str(exc)})
         plan = None

@@ -15,6 +15,7 @@ from gymnasium import spaces
 from grasp_type_bench.envs.actions import action_space, parse_action
 from grasp_type_bench.envs.config import camera_config, decomposition_params, trial_config
 from grasp_type_bench.envs.config import spawn_region as _spawn
+from grasp_type_bench.envs.privileged import PrivilegedState
 from grasp_type_bench.envs.scene_cache import CompiledScene, SceneCache
 from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
 from grasp_type_bench.sim import constants as C
@@ -33,6 +34,8 @@ MAX_SETTLE_TIME = 1.5
 SETTLED_SPEED = 0.05
 #: ...and a seeded placement that never comes to rest is re-drawn (from the same rng) this often.
 PLACEMENT_ATTEMPTS = 5
+#: Valid ``placement`` values (see :class:`GraspTypeEnv`).
+PLACEMENTS: tuple[str, ...] = ("upright", "resting")
 #: Valid ``final_observation`` values (see :class:`GraspTypeEnv`).
 FINAL_OBSERVATIONS: tuple[str, ...] = ("render", "initial")
 
@@ -84,8 +87,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
     true pose (for analysis only, not for planners).
 
     **Randomisation** (all from ``reset(seed=...)``): object (uniform over ``object_ids``), its
-    resting pose (by stable-pose probability), position (uniform in the spawn region) and yaw
-    (uniform). ``options={"object": id, "pose": (4, 4) world pose or {"xy": (x, y), "yaw": rad,
+    pose (upright, or with ``placement="resting"`` a resting pose by its stable-pose
+    probability), position (uniform in the spawn region) and yaw (uniform).
+    ``options={"object": id, "pose": (4, 4) world pose or {"xy": (x, y), "yaw": rad,
     "resting_index": k}}`` overrides them. The object is left to settle (0.4 s, up to 1.5 s while it
     still moves, e.g. a rolling can); a seeded placement that does not come to rest on the table is
     re-drawn from the same generator (up to 5 times, ``info["spawn"]["placement_attempts"]``); an
@@ -99,6 +103,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         object_set: Named object set (``grasp-type-bench objects`` lists them).
         object_ids: Explicit object ids (overrides ``object_set``).
         spawn_region: ``"test"`` (0.4 x 0.4 m), ``"train"`` or ``[[x0, x1], [y0, y1]]`` [m].
+        placement: ``"upright"`` (default): the object stands as its mesh frame stands
+            (roll = pitch = 0; the authors' test placement), with a random yaw
+            (:meth:`~grasp_type_bench.objects.ObjectAsset.upright_pose` gives the rule for
+            meshes that would topple). ``"resting"``: a stable resting pose drawn by its
+            probability (objects often lie on their side: a harder variant).
         camera: Dict of :class:`~grasp_type_bench.sim.camera_config.CameraConfig` fields.
         physics: A named physics protocol (``"v1"``, the default, or ``"v0"``; see
             :data:`~grasp_type_bench.sim.physics.PHYSICS_PROTOCOLS`) or a dict of
@@ -119,6 +128,12 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         coacd_per_object: ``{object_id: CoacdParams or dict of fields}`` overrides for some
             objects (a dict's fields replace those of ``coacd``), e.g. fewer hulls for a mesh
             that decomposes slowly. Built-in objects are not decomposed and ignore both.
+        privileged: Add the trial's ground truth to ``reset``'s info as ``info["privileged"]``
+            (a :class:`~grasp_type_bench.envs.privileged.PrivilegedState`: true object, its
+            settled pose, the scene and its start state, with ``simulate`` and ``check`` of
+            candidate actions on private copies), for oracle planners and analysis. Off by
+            default; the benchmark turns it on only for planners that declare
+            ``privileged = True`` and marks their rows as a ceiling.
 
     Version history: v0 (2026-12): first release. Before the first tagged release its default
     physics protocol moved from ``"v0"`` (2 ms step) to ``"v1"`` (4 ms step; 2026-12-13); every
@@ -135,8 +150,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         object_set: str = "builtin-paper",
         object_ids: Sequence[str] | None = None,
         spawn_region: str | Sequence[Sequence[float]] | None = "test",
+        placement: str = "upright",
         camera: CameraConfig | dict[str, Any] | None = None,
-        physics: PhysicsProtocol | dict[str, Any] | str | None = "v1",
+        physics: PhysicsProtocol | dict[str, Any] | str | None = "v2",
         trial: TrialConfig | dict[str, Any] | None = None,
         render_mode: str | None = None,
         arm: bool = True,
@@ -145,6 +161,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         final_observation: str = "render",
         coacd: Any = None,
         coacd_per_object: Mapping[str, Any] | None = None,
+        privileged: bool = False,
     ) -> None:
         from grasp_type_bench.objects import load_object
         from grasp_type_bench.objects import object_set as resolve_set
@@ -154,6 +171,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
                 f"render_mode {render_mode!r} unsupported; valid: None, "
                 f"{self.metadata['render_modes']}"
             )
+        if placement not in PLACEMENTS:
+            raise ConfigError(f"placement {placement!r} unsupported; valid: {list(PLACEMENTS)}")
+        self.placement = placement
         if final_observation not in FINAL_OBSERVATIONS:
             raise ConfigError(
                 f"final_observation {final_observation!r} unsupported; valid: "
@@ -165,6 +185,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             "object_set": object_set,
             "object_ids": list(object_ids) if object_ids is not None else None,
             "spawn_region": spawn_region,
+            "placement": placement,
             "camera": camera,
             "physics": physics,
             "trial": trial,
@@ -175,7 +196,11 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             "final_observation": final_observation,
             "coacd": coacd,
             "coacd_per_object": dict(coacd_per_object) if coacd_per_object is not None else None,
+            "privileged": privileged,
         }
+        if not isinstance(privileged, bool):
+            raise ConfigError(f"privileged must be True or False, got {privileged!r}")
+        self.privileged = privileged
         self.render_mode = render_mode
         self.object_ids: tuple[str, ...] = (
             tuple(object_ids) if object_ids is not None else tuple(resolve_set(object_set))
@@ -229,14 +254,20 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         pose_opt = pose_opt or {}
         rng = self.np_random
         probs = np.asarray(asset.resting_probabilities, dtype=np.float64)
+        how: dict[str, Any] = {"source": "seed"}
         if "resting_index" in pose_opt:
             k = int(pose_opt["resting_index"])
             if not 0 <= k < len(probs):
                 raise ConfigError(
                     f"resting_index {k} out of range: object has {len(probs)} resting poses"
                 )
+            rest, how["resting_index"] = np.asarray(asset.resting_poses[k]), k
+        elif self.placement == "upright":
+            rest, how["upright_rule"] = asset.upright_pose()
+            rest = np.asarray(rest)
         else:
             k = int(rng.choice(len(probs), p=probs / probs.sum()))
+            rest, how["resting_index"] = np.asarray(asset.resting_poses[k]), k
         if "xy" in pose_opt:
             x, y = (float(v) for v in pose_opt["xy"])
         else:
@@ -247,12 +278,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         cos, sin = np.cos(yaw), np.sin(yaw)
         place[:3, :3] = [[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]]
         place[:3, 3] = [x, y, C.TABLE_TOP_Z + 0.001]  # 1 mm drop: never start in penetration
-        return place @ np.asarray(asset.resting_poses[k]), {
-            "source": "seed",
-            "resting_index": k,
-            "xy": [x, y],
-            "yaw": yaw,
-        }
+        return place @ rest, {**how, "xy": [x, y], "yaw": yaw}
 
     def _settle(self, scene: CompiledScene, object_pose: np.ndarray) -> str | None:
         """Place the object and let it come to rest; None when it did, else what went wrong."""
@@ -337,9 +363,12 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         self._episode = {"object_id": object_id, "object_pose": true_pose.tolist(), "spawn": how}
         obs = self._observation(scene, object_id, true_pose, reuse_key)
         self._initial_obs = obs if self.final_observation == "initial" else None
-        return _copy_obs(obs) if self._initial_obs is not None else obs, copy.deepcopy(
-            self._episode
-        )
+        info = copy.deepcopy(self._episode)
+        if self.privileged:
+            info["privileged"] = PrivilegedState.capture(
+                object_id, true_pose, asset, self.arm, scene.executor, scene.data
+            )
+        return _copy_obs(obs) if self._initial_obs is not None else obs, info
 
     @staticmethod
     def _reuse_key(seed: int | None, options: dict[str, Any]) -> str | None:

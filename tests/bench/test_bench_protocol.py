@@ -38,6 +38,7 @@ CHANGES: dict[str, Any] = {
     "spawn_region": SpawnRegion(size_xy=(0.4, 0.3)),
     "trial": {"hold_time": 0.4},
     "camera": {"focal_px": 400.0},
+    "placement": "resting",
 }
 
 
@@ -68,7 +69,7 @@ def test_hash_is_stable_across_processes_and_pinned() -> None:
     assert get_protocol("smoke").hash() == SMOKE_HASH
 
 
-SMOKE_HASH = "c60c344803b83459ce42c5cf5c4003ef0d7368ee8e2ffc63fbc1d9e7a0d8c58a"
+SMOKE_HASH = "71e149020225f451d4145b134c37c6f91da4cfd2032c752774f647fc48f8a363"
 
 
 def test_trial_and_camera_are_stored_complete_so_equal_settings_hash_equal() -> None:
@@ -122,20 +123,23 @@ def test_paper_protocols() -> None:
 
 
 @pytest.mark.parametrize(
-    ("name", "changes"),
+    ("name", "base", "changes"),
     [
-        ("paper-large", {"poses_per_object": 25}),
-        ("paper-large-floating", {"poses_per_object": 25, "env_id": "GraspTypeFloating-v0"}),
-        ("ycb-all", {"object_set": "ycb-all"}),
-        ("ycb-all-floating", {"object_set": "ycb-all", "env_id": "GraspTypeFloating-v0"}),
+        ("paper-large", "paper", {"poses_per_object": 25}),
+        ("paper-large-floating", "paper-floating", {"poses_per_object": 25}),
+        ("ycb-all", "paper", {"object_set": "ycb-all"}),
+        ("ycb-all-floating", "paper-floating", {"object_set": "ycb-all"}),
     ],
 )
-def test_large_protocols_are_the_paper_protocol_with_few_changes(name: str, changes: dict) -> None:
-    # derived from the paper protocol object: every other field (version, seeds, trial settings,
-    # camera, physics) follows it, and the hash tells them apart
-    paper, large = get_protocol("paper").to_dict(), get_protocol(name).to_dict()
+def test_large_protocols_are_the_paper_protocols_with_few_changes(
+    name: str, base: str, changes: dict
+) -> None:
+    # derived from the paper protocol objects: every other field (version, seeds, placement,
+    # trial settings, camera, physics) follows them, and the hash tells them apart
+    paper, large = get_protocol(base).to_dict(), get_protocol(name).to_dict()
     assert large == {**paper, "name": name, **changes}
-    assert get_protocol(name).hash() != get_protocol("paper").hash()
+    assert get_protocol(name).hash() != get_protocol(base).hash()
+    assert get_protocol("paper-floating").env_id == "GraspTypeFloating-v0"
 
 
 def test_paper_large_rows_have_200_trials() -> None:
@@ -150,8 +154,9 @@ def test_unknown_protocol_message() -> None:
     with pytest.raises(UnknownProtocolError) as info:
         get_protocol("papr")
     assert str(info.value) == (
-        "unknown benchmark protocol 'papr'; available: paper, paper-builtin, paper-large, "
-        "paper-large-floating, smoke, ycb-all, ycb-all-floating; did you mean 'paper'?"
+        "unknown benchmark protocol 'papr'; available: paper, paper-builtin, paper-floating, "
+        "paper-large, paper-large-floating, paper-resting, smoke, ycb-all, ycb-all-floating; "
+        "did you mean 'paper'?"
     )
 
 
