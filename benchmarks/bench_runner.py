@@ -148,6 +148,7 @@ def run_once(
     workers: int,
     objects: list[str] | None,
     keep: str | None = None,
+    planner_kwargs: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     from grasp_type_bench.bench import read_results, run_benchmark
 
@@ -156,7 +157,7 @@ def run_once(
         out = keep or tmp
         cpu0 = _cpu()
         t0 = time.perf_counter()
-        options: dict[str, Any] = {"objects": objects}
+        options: dict[str, Any] = {"objects": objects, "planner_kwargs": planner_kwargs}
         if "prepare" in inspect.signature(run_benchmark).parameters:
             options["prepare"] = True  # (absent in older checkouts: measured the same way)
         summary = run_benchmark(
@@ -201,6 +202,9 @@ def main() -> None:
     parser.add_argument("--workers", default="1,2", help="comma-separated worker counts")
     parser.add_argument("--objects", default=None, help="comma-separated subset of object ids")
     parser.add_argument("--no-warmup", action="store_true", help="measure a cold mesh cache")
+    parser.add_argument(
+        "--planner-kwargs", type=json.loads, default=None, help="JSON object per planner name"
+    )
     parser.add_argument("--json", default=None, help="write the results here")
     parser.add_argument(
         "--keep", default=None, help="results directory of the last run (default: a temporary one)"
@@ -225,7 +229,7 @@ def main() -> None:
     rows = []
     for i, workers in enumerate(counts):
         keep = args.keep if i == len(counts) - 1 else None
-        row = run_once(args.protocol, planners, workers, objects, keep)
+        row = run_once(args.protocol, planners, workers, objects, keep, args.planner_kwargs)
         rows.append(row)
         print(json.dumps(row), flush=True)
     base = rows[0]["wall_s"]

@@ -105,16 +105,19 @@ def _bar(
     ci: bool = True,
 ) -> None:
     """One bar with its optional thin CI, the paper's diamond, a gap mark and (``label``: the
-    font size) its value."""
+    font size) its value, with its n when the interval is not drawn."""
     if isinstance(value, Rate):
         height = 100 * value.value
+        low, high = value.ci
         ax.bar(x, height, width, color=color, hatch=hatch, edgecolor="0.2", linewidth=0.5)
-        if label:  # the value at the bar's foot, so a 0 % bar reads 0, not missing
-            ax.text(x, 1.0, f"{height:.0f}", ha="center", va="bottom", fontsize=label, color="0.1",
-                    bbox={"boxstyle": "square,pad=0.1", "facecolor": "white", "alpha": 0.75,
-                          "linewidth": 0})  # fmt: skip
-        if ci and value.n >= MIN_N_FOR_CI:
-            low, high = value.ci
+        drawn = ci and value.n >= MIN_N_FOR_CI
+        if label:  # the value, so a 0 % bar reads 0, not missing; at the foot of a tall bar
+            text = f"{height:.0f}" if drawn else f"{height:.0f}\nn={value.n}"
+            y = 1.0 if height >= 15 else (100 * high if drawn else height) + 1.5
+            ax.text(x, y, text, ha="center", va="bottom", fontsize=label, color="0.1",
+                    linespacing=0.9, bbox={"boxstyle": "square,pad=0.1", "facecolor": "white",
+                                           "alpha": 0.75, "linewidth": 0})  # fmt: skip
+        if drawn:
             ax.errorbar(
                 x,
                 height,
@@ -140,6 +143,7 @@ def _paper_handle() -> Line2D:
 
 
 def _legend(ax: Axes, report: Report, types: Sequence[str], paper: bool, ci: bool) -> None:
+    """The legend above the bars, in as many columns as the axes hold."""
     hatches = _hatches(types)
     handles: list[Patch | Line2D] = [
         Patch(facecolor="white", edgecolor="0.2", hatch=hatches[t], label=f"{t} (requested)")
@@ -151,12 +155,20 @@ def _legend(ax: Axes, report: Report, types: Sequence[str], paper: bool, ci: boo
         handles.append(
             Line2D([], [], color="0.15", linewidth=0.7, label=f"95 % CI (n ≥ {MIN_N_FOR_CI})")
         )
-    ax.legend(handles=handles, fontsize=7, frameon=False, loc="upper right", ncols=len(handles))
+    _outside_legend(ax, handles, ncols=len(handles) if len(report.planners) >= 4 else 2)
+
+
+def _outside_legend(ax: Axes, handles: Sequence[Patch | Line2D], ncols: int) -> None:
+    """A legend above the axes (outside them: it never hides a bar or a diamond)."""
+    fig = ax.get_figure()
+    assert isinstance(fig, Figure)
+    fig.legend(handles=list(handles), fontsize=7, frameon=False, loc="outside upper right",
+               ncols=ncols)  # fmt: skip
 
 
 def _style(ax: Axes, metric: str, ylabel: str, report: Report, title: str) -> None:
     ax.set_ylabel(f"{ylabel} {METRICS[metric].arrow}", fontsize=8)
-    ax.set_ylim(0, 112)  # room for the legend above 100 %
+    ax.set_ylim(0, 105)
     ax.set_yticks(range(0, 101, 20))
     ax.tick_params(axis="y", labelsize=7)
     ax.spines[["top", "right"]].set_visible(False)
@@ -172,7 +184,7 @@ def plot_metric(report: Report, metric: str) -> Figure:
     types = report.protocol.grasp_types
     colors, hatches = planner_colors(report), _hatches(types)
     planners = report.planners
-    fig, ax = plt.subplots(figsize=(max(5.0, 1.3 * len(planners) + 1.5), 3.2), layout="constrained")
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.3 * len(planners) + 1.5), 3.4), layout="constrained")
     width = 0.8 / max(1, len(types))
     any_paper = any_ci = False
     for i, planner in enumerate(planners):
@@ -228,7 +240,7 @@ def plot_per_object(report: Report) -> Figure | None:
     handles += [Patch(facecolor="white", edgecolor="0.2", hatch=hatches[t], label=t) for t in types]
     if any_paper:
         handles.append(_paper_handle())
-    ax.legend(handles=handles, fontsize=6, frameon=False, loc="upper right", ncols=len(handles))
+    _outside_legend(ax, handles, ncols=len(handles))
     return fig
 
 

@@ -18,6 +18,7 @@ results file is rewritten atomically) and the run does those rows again.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import os
@@ -99,9 +100,21 @@ class StoreHeader:
             )
         protocol = BenchmarkProtocol.from_dict(data["protocol"])
         if protocol.hash() != data.get("protocol_hash"):
+            stored = data.get("protocol", {})
+            added = sorted(
+                f.name for f in dataclasses.fields(BenchmarkProtocol) if f.name not in stored
+            )
+            why = (
+                f"it lacks the protocol fields {added}: an older grasp-type-bench wrote it"
+                if added
+                else "an older grasp-type-bench (other trial or camera fields) wrote it, or it "
+                "was edited"
+            )
             raise StoreCorruptError(
-                f"{path}: the header's protocol hashes to {protocol.hash()}, "
-                f"not to the stored {data.get('protocol_hash')!r}"
+                f"{path}: the header's protocol hashes to {protocol.hash()}, not to the stored "
+                f"{data.get('protocol_hash')!r}: {why}. Its results belong to that protocol; read "
+                "them with the version that wrote them, or run the protocol again into a new "
+                "directory"
             )
         return cls(protocol=protocol, object_ids=tuple(data["object_ids"]))
 

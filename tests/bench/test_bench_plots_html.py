@@ -93,8 +93,8 @@ def test_one_colour_per_planner_and_a_legend_of_what_is_drawn() -> None:
         try:
             # every bar has its planner's colour: no series falls back to matplotlib's default
             assert _bar_colors(fig) <= {to_hex(c) for c in colors.values()}
-            handles = fig.axes[0].get_legend().legend_handles
-            labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+            handles = fig.legends[0].legend_handles
+            labels = [t.get_text() for t in fig.legends[0].get_texts()]
             assert labels == ["precision (requested)", "power (requested)", "paper (real robot)"]
             # the type entries show the type's hatch on white, not a colour of their own
             assert [h.get_hatch() for h in handles[:2]] == ["////", ""]

@@ -194,3 +194,19 @@ def test_schema_1_results_are_read_but_not_extended(tmp_path: Path) -> None:
     assert "holds 4 trials of planner 'a' without a recorded identity (schema-1 records" in str(
         info.value
     )
+
+
+def test_a_header_from_an_older_version_says_so(tmp_path: Path) -> None:
+    import hashlib
+    import json
+
+    ResultStore.open(tmp_path, SMOKE, IDS).close()
+    path = tmp_path / RESULTS_FILE
+    header = json.loads(path.read_text())
+    del header["protocol"]["placement"]  # as written before the field existed, with its hash
+    header["protocol_hash"] = hashlib.sha256(
+        canonical_json(header["protocol"]).encode()
+    ).hexdigest()
+    path.write_text(canonical_json(header) + "\n")
+    with pytest.raises(StoreCorruptError, match=r"it lacks the protocol fields \['placement'\]"):
+        read_results(tmp_path)
