@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from typing import Any
 
@@ -50,9 +49,9 @@ def register(subparsers: Any) -> None:
     bench.add_argument("--workers", type=int, default=None, help="worker processes (local backend)")
     bench.add_argument(
         "--planner-kwargs",
-        type=json.loads,
         default=None,
-        help="JSON object of keyword arguments per planner name",
+        help="JSON object of keyword arguments per planner name, e.g. "
+        '\'{"heuristic": {"thumb_j0": 0.6}}\'',
     )
     bench.add_argument(
         "--trial-fn",
@@ -97,16 +96,27 @@ def register(subparsers: Any) -> None:
         help="table label of an object id (repeatable)",
     )
     report.add_argument("--no-plots", action="store_true", help="skip the charts")
+    report.add_argument(
+        "--stills",
+        action="store_true",
+        help="show one success and one failure per planner in report.html, re-run from their "
+        "records (a few seconds per trial)",
+    )
     report.set_defaults(func=_report)
 
 
 def _print_report(
-    results_dir: str, out: str | None, fmt: str, labels: dict[str, str], plots: bool
+    results_dir: str,
+    out: str | None,
+    fmt: str,
+    labels: dict[str, str],
+    plots: bool,
+    stills: bool = False,
 ) -> None:
     from grasp_type_bench.bench.formats import render
     from grasp_type_bench.bench.report import write_report
 
-    files = write_report(results_dir, out, label_overrides=labels, plots=plots)
+    files = write_report(results_dir, out, label_overrides=labels, plots=plots, stills=stills)
     # the summary sentence first, then the ranking and the per-type leaderboard
     sys.stdout.write(render(files.report, fmt, ["ranking", "leaderboard"]))
     print(f"report written to {files.out_dir} ({', '.join(sorted(files.paths))})", file=sys.stderr)
@@ -132,12 +142,21 @@ def resolve_protocol_name(name: str) -> tuple[str, str]:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    from grasp_type_bench import preflight
+
+    # Every check before any work: a typo stops the command here, with no results directory.
+    planner_kwargs = preflight.parse_json_object(args.planner_kwargs, "--planner-kwargs")
+    protocol, why = preflight.resolve_protocol(args.protocol)
+    objects = preflight.select_protocol_objects(protocol, args.objects)
+    if args.trial_fn is None:  # the real trial: registered planners on the protocol's objects
+        preflight.check_planners(args.planners, planner_kwargs)
+        preflight.check_objects_available(objects)
+    print(f"protocol {protocol.name!r}: {why}", file=sys.stderr)
+
     from grasp_type_bench.bench.runner import run_benchmark
 
-    protocol, why = resolve_protocol_name(args.protocol)
-    print(f"protocol {protocol!r}: {why}", file=sys.stderr)
     summary = run_benchmark(
-        protocol,
+        protocol.name,
         args.planners,
         args.out,
         backend=args.backend,
@@ -145,7 +164,7 @@ def _bench(args: argparse.Namespace) -> int:
         trial_fn=args.trial_fn,
         progress=not args.no_progress,
         objects=args.objects,
-        planner_kwargs=args.planner_kwargs,
+        planner_kwargs=planner_kwargs,
         address=args.address,
         rerun_changed=args.rerun_changed,
     )
@@ -170,7 +189,22 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from grasp_type_bench.bench.errors import ResultsNotFoundError
+
+    results = Path(args.results_dir) / "results.jsonl"
+    if not results.is_file():  # before the report machinery is imported
+        raise ResultsNotFoundError(
+            f"no benchmark results in {Path(args.results_dir)}: looked for {results}. "
+            "Run `grasp-type-bench bench --out DIR` first"
+        )
     _print_report(
-        args.results_dir, args.out, args.format, dict(args.object_label), plots=not args.no_plots
+        args.results_dir,
+        args.out,
+        args.format,
+        dict(args.object_label),
+        plots=not args.no_plots,
+        stills=args.stills,
     )
     return 0

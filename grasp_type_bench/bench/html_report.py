@@ -3,8 +3,9 @@
 The file references nothing outside itself (no scripts, stylesheets, fonts or images by URL), so
 it can be mailed or attached to a submission as is. Page order: the summary sentence, the
 ranking (the leading row highlighted, ceiling rows greyed, significant comparisons in bold), the
-overall success chart, the per-type leaderboard, the remaining charts, then the per-object,
-confusion, failure and paired tables, and the protocol and objects last.
+overall success chart, the per-type leaderboard, the remaining charts, the trial stills when
+asked for (:mod:`grasp_type_bench.bench.stills`), then the per-object, confusion, failure and
+paired tables, and the protocol and objects last.
 """
 
 from __future__ import annotations
@@ -87,13 +88,17 @@ def _chart_html(name: str, png: bytes) -> str:
     )
 
 
-def render_html(report: Report, charts_png: Mapping[str, bytes] | None = None) -> str:
+def render_html(
+    report: Report, charts_png: Mapping[str, bytes] | None = None, extra_html: str = ""
+) -> str:
     """The report as one HTML document.
 
     Args:
         report: The computed report.
         charts_png: PNG bytes of each chart by name (``success``, ``correct_execution``,
             ``success_per_object``), embedded as ``data:`` URIs.
+        extra_html: A self-contained HTML fragment placed after the charts (the trial stills
+            of :mod:`grasp_type_bench.bench.stills`).
     """
     p = report.protocol
     title = f"grasp-type-bench report: {p.name} v{p.version}"
@@ -115,6 +120,8 @@ def render_html(report: Report, charts_png: Mapping[str, bytes] | None = None) -
     if "leaderboard" in tables:
         parts.append(_table_html(tables.pop("leaderboard")))
     parts.extend(_chart_html(name, png) for name, png in charts.items())
+    if extra_html:
+        parts.append(extra_html)
     parts.extend(_table_html(t) for t in tables.values())
     parts.append(
         f"<h2>Protocol</h2><p>Protocol hash <code>{p.hash()}</code>; objects: "

@@ -160,6 +160,18 @@ def test_unknown_protocol_message() -> None:
     )
 
 
+def test_the_paper_variants_differ_where_they_should_and_hash_apart() -> None:
+    paper = get_protocol("paper")
+    floating, resting = get_protocol("paper-floating"), get_protocol("paper-resting")
+    assert paper.placement == "upright" and paper.env_id == "GraspType-v0"
+    assert floating.env_id == "GraspTypeFloating-v0" and floating.placement == "upright"
+    assert resting.placement == "resting" and resting.env_id == "GraspType-v0"
+    hashes = {p.hash() for p in (paper, floating, resting, get_protocol("paper-builtin"))}
+    assert len(hashes) == 4
+    with pytest.raises(ConfigError, match="placement must be one of"):
+        dataclasses.replace(paper, placement="lying")
+
+
 def test_duplicate_registration_raises() -> None:
     with pytest.raises(ConfigError, match="protocol 'paper' is already registered"):
         register_protocol(BenchmarkProtocol(name="paper", version=9, object_set="x"))
