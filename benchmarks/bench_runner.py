@@ -62,6 +62,8 @@ def _patch() -> None:
     global _PATCHED
     if _PATCHED:
         return
+    import importlib
+
     import mujoco
 
     from grasp_type_bench.envs import scene_cache
@@ -100,7 +102,10 @@ def _patch() -> None:
         return build(*args, **kwargs)
 
     scene_cache.build_model = counted_build  # type: ignore[assignment]
-    _time_cpu("grasp_type_bench.learning.planner", "infer_grasp", "map_cpu_s")
+    # the learned planners import infer_grasp at call time (older checkouts: at module level)
+    planner_module = importlib.import_module("grasp_type_bench.learning.planner")
+    where = "learning.planner" if hasattr(planner_module, "infer_grasp") else "learning.inference"
+    _time_cpu(f"grasp_type_bench.{where}", "infer_grasp", "map_cpu_s")
     _time_cpu("grasp_type_bench.sim.ik", "ArmIK.solve", "ik_cpu_s")
     _PATCHED = True
 
