@@ -78,12 +78,14 @@ def test_check_planner_command(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_the_bench_refuses_a_plan_of_another_type() -> None:
     from grasp_type_bench.bench import trial
+    from grasp_type_bench.bench.identity import identity_of
     from grasp_type_bench.bench.protocol import get_protocol
     from grasp_type_bench.bench.records import TrialRecord
     from grasp_type_bench.bench.runner import make_task
 
     key = json.dumps(["or-power", {}], sort_keys=True)
-    trial._PLANNERS[key] = OrPowerPlanner()  # what make_planner would build for a plugin
+    planner = OrPowerPlanner()  # what make_planner would build for a plugin, with its identity
+    trial._PLANNERS[key] = (planner, identity_of(planner, "or-power", {}).to_dict())
     try:
         task = make_task(get_protocol("smoke"), "or-power", "precision", "builtin/chips_can", 0, 0)
         record = TrialRecord.from_dict(trial.run_trial(task))
