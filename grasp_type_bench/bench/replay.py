@@ -104,7 +104,9 @@ def replay_trial(
     from grasp_type_bench.bench.trial import _env_kwargs, _get_planner, is_privileged, run_trial_in
 
     protocol = BenchmarkProtocol.from_dict(task["protocol"])
-    planner = _get_planner(str(task["planner"]), task.get("planner_kwargs") or {})
+    planner, _identity = _get_planner(
+        str(task["planner"]), task.get("planner_kwargs") or {}, task.get("planner_identity")
+    )
     env = gym.make(
         protocol.env_id,
         object_ids=[str(task["object_id"])],
