@@ -176,6 +176,22 @@ def _add_train(subparsers: Any) -> None:
         help="failures per success in the training set [1: balanced; the paper's was 2]",
     )
     p.add_argument(
+        "--C",
+        type=float,
+        default=0.1,
+        help="inverse L2 strength of the classifiers [0.1; the paper: scikit-learn's 1]",
+    )
+    p.add_argument(
+        "--no-standardize",
+        action="store_true",
+        help="fit the classifiers on raw inputs (the paper) instead of standardised ones",
+    )
+    p.add_argument(
+        "--paper",
+        action="store_true",
+        help="the paper's recipe: --k 20 --failure-ratio 2 --C 1 --no-standardize",
+    )
+    p.add_argument(
         "--prior-on",
         choices=("successes", "all"),
         default="successes",
@@ -217,8 +233,15 @@ def _train(args: argparse.Namespace) -> int:
     from grasp_type_bench.learning.serialization import save_models
     from grasp_type_bench.learning.training import train_models
 
+    if args.paper:
+        args.k, args.failure_ratio, args.C, args.no_standardize = 20, 2, 1.0, True
     config = GraspModelConfig(
-        k=args.k, failure_ratio=args.failure_ratio, prior_on=args.prior_on, seed=args.seed
+        k=args.k,
+        failure_ratio=args.failure_ratio,
+        prior_on=args.prior_on,
+        seed=args.seed,
+        C=args.C,
+        standardize=not args.no_standardize,
     )
     dataset = load_dataset(args.data)
     models = train_models(dataset, config)  # carries the data's execution protocol, if any
@@ -233,7 +256,8 @@ def _train(args: argparse.Namespace) -> int:
     path = save_models(models, args.out)
     print(
         f"trained on {len(training_set)} of {len(dataset)} grasps from {args.data} "
-        f"(k = {config.k}, failure ratio {config.failure_ratio}, prior on {config.prior_on}, "
+        f"(k = {config.k}, failure ratio {config.failure_ratio}, C = {config.C:g}"
+        f"{', standardised' if config.standardize else ''}, prior on {config.prior_on}, "
         f"seed {config.seed}, "
         f"features from {'voxel PCA' if models.pca is not None else 'stored features'}, "
         f"protocol hash {models.protocol_hash or '(unknown)'!s})"

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from scipy.linalg import solve_triangular
@@ -45,6 +45,10 @@ class GraspModelConfig:
         gmm_random_state: GMM random state (code: 0).
         reg_covar: Added to the GMM covariance diagonals (scikit-learn default).
         C: Inverse L2 regularisation strength of the classifier (scikit-learn default 1).
+        standardize: Scale each input of the classifier to zero mean and unit variance before
+            the fit (folded into the stored weights afterwards: still a logistic regression on
+            the raw inputs), so the penalty treats metres, radians and PCA scores alike. The
+            paper: False.
         max_iter: Classifier solver iterations (raised from scikit-learn's 100 so lbfgs converges
             on unscaled features).
         pca_components: Visual feature dimension when the PCA is fit from grids (paper: 15).
@@ -59,6 +63,7 @@ class GraspModelConfig:
     gmm_random_state: int = 0
     reg_covar: float = 1e-6
     C: float = 1.0
+    standardize: bool = False
     max_iter: int = 1000
     pca_components: int = FEATURE_DIM
 
@@ -79,6 +84,8 @@ class GraspModelConfig:
             raise ConfigError(f"prior_on must be 'successes' or 'all'; got {self.prior_on!r}")
         if not (self.C > 0 and np.isfinite(self.C)):
             raise ConfigError(f"C must be a positive finite number; got {self.C!r}")
+        if not isinstance(self.standardize, bool):
+            raise ConfigError(f"standardize must be True or False; got {self.standardize!r}")
         if not (self.reg_covar >= 0 and np.isfinite(self.reg_covar)):
             raise ConfigError(f"reg_covar must be >= 0; got {self.reg_covar!r}")
         if self.pca_components != FEATURE_DIM:
@@ -88,9 +95,27 @@ class GraspModelConfig:
             )
 
 
-def make_classifier(config: GraspModelConfig) -> LogisticRegression:
-    """An unfitted success classifier with the configured hyper-parameters."""
-    return LogisticRegression(C=config.C, max_iter=config.max_iter)
+def make_classifier(config: GraspModelConfig) -> Any:
+    """An unfitted success classifier with the configured hyper-parameters: a logistic
+    regression, behind a standard scaler when ``config.standardize``."""
+    clf = LogisticRegression(C=config.C, max_iter=config.max_iter)
+    if config.standardize:
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
+
+        return make_pipeline(StandardScaler(), clf)
+    return clf
+
+
+def _linear_weights(fitted: Any) -> tuple[np.ndarray, float]:
+    """(coef, intercept) of the fitted classifier on the raw inputs: a scaler in front is
+    folded into the weights, so the model stays one logistic regression on x = [o' || theta]
+    (the same inference, the same gradient)."""
+    if hasattr(fitted, "steps"):
+        scaler, lr = fitted.steps[0][1], fitted.steps[-1][1]
+        coef = lr.coef_[0] / scaler.scale_
+        return coef, float(lr.intercept_[0] - coef @ scaler.mean_)
+    return fitted.coef_[0], float(fitted.intercept_[0])
 
 
 def _logsumexp(values: np.ndarray) -> np.ndarray:
@@ -199,7 +224,7 @@ class TypeGraspModel:
                 f"of {label.size} grasps"
             )
         x = np.hstack([features, theta])
-        clf = make_classifier(config).fit(x, label.astype(np.int64))
+        coef, intercept = _linear_weights(make_classifier(config).fit(x, label.astype(np.int64)))
         prior_rows = theta[label] if config.prior_on == "successes" else theta
         if prior_rows.shape[0] < config.n_components:
             raise DatasetError(
@@ -220,8 +245,8 @@ class TypeGraspModel:
             gmm.fit(prior_rows)
         return cls(
             grasp_type=grasp_type,
-            coef=clf.coef_[0],
-            intercept=float(clf.intercept_[0]),
+            coef=coef,
+            intercept=intercept,
             gmm_weights=gmm.weights_,
             gmm_means=gmm.means_,
             gmm_covariances=gmm.covariances_,

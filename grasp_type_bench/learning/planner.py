@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
+from itertools import zip_longest
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -33,6 +34,7 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_MODEL_FILE",
     "INFERENCE_MODES",
+    "SELECT_RULES",
     "TypeAwarePlanner",
     "TypeFreePlanner",
     "default_model_path",
@@ -42,6 +44,11 @@ __all__ = [
 #: region, every result checked against the perceived scene) and ``"paper"`` (the paper's
 #: inference: one start on the face closest to the camera, unbounded palm pose, no check).
 INFERENCE_MODES: tuple[str, ...] = ("feasible", "paper")
+#: How the learned planners choose among their starts' MAP results: ``"probability"`` (the
+#: highest predicted success; measured on the paper protocol it picks a successful start
+#: wherever one exists, where the objective's prior term prefers typical grasps over
+#: successful ones, docs/learning.md) or ``"objective"`` (the lowest f, MAP over the starts).
+SELECT_RULES: tuple[str, ...] = ("probability", "objective")
 #: Shares of the step from the start to the MAP result tried, in order, until one is
 #: feasible (0: the start itself, feasible by construction).
 _PULLBACK: tuple[float, ...] = (1.0, 0.5, 0.25, 0.0)
@@ -86,9 +93,10 @@ class _LearnedPlanner:
         seed: int | None = None,
         check_protocol: bool = True,
         mode: str = "feasible",
-        restarts: int = 3,
+        restarts: int = 4,
         trust_position: float | None = 0.03,
         trust_rotation: float | None = 0.25,
+        select: str = "probability",
     ) -> None:
         from grasp_type_bench.learning.inference import InferenceConfig
         from grasp_type_bench.learning.serialization import load_models
@@ -108,7 +116,12 @@ class _LearnedPlanner:
             )
         if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 1:
             raise ConfigError(f"planner {self.name!r}: restarts must be >= 1, got {restarts!r}")
+        if select not in SELECT_RULES:
+            raise ConfigError(
+                f"planner {self.name!r}: select {select!r} unknown; valid: {list(SELECT_RULES)}"
+            )
         self.mode = mode
+        self.select = select
         self.restarts = 1 if mode == "paper" else restarts
         paper = mode == "paper"
         self.inference = InferenceConfig(
@@ -211,17 +224,46 @@ class _LearnedPlanner:
     def _initial_thetas(
         self, feats: Any, camera: np.ndarray, grasp_type: GraspType
     ) -> tuple[list[np.ndarray], list[str]]:
-        """The starting configurations (``restarts`` of them at most) and their faces.
+        """The starting configurations and their faces.
+
+        Mode "feasible": the feasible heuristic's first grasps of *each* grasp type (its
+        precision and its power placement), ``restarts`` in all, ``grasp_type``'s first: both
+        learned planners start from the same grasps whatever they plan (a fair budget), and the
+        model, not the heuristic's type rule, decides which works. Mode "paper": the heuristic's
+        grasp of ``grasp_type`` on the face closest to the camera.
 
         Raises:
-            NoFeasiblePlanError: The heuristic finds no feasible grasp (mode "feasible").
+            NoFeasiblePlanError: The heuristic finds no feasible grasp of any type.
         """
         from grasp_type_bench.perception import theta_from_world
+        from grasp_type_bench.planners.errors import NoFeasiblePlanError
 
         if self.mode == "paper":
             plans = [self._heuristic.plan_features(feats, camera, grasp_type)]
         else:
-            plans = self._heuristic.feasible_plans(feats, camera, self.restarts, grasp_type)
+            order = [grasp_type, *(t for t in GraspType if t != grasp_type)]
+            per_type = -(-self.restarts // len(order))  # ceil
+            found: list[list[Any]] = []
+            errors = []
+            for t in order:
+                try:
+                    found.append(self._heuristic.feasible_plans(feats, camera, per_type, t))
+                except NoFeasiblePlanError as exc:
+                    found.append([])
+                    errors.append(exc)
+            # interleave the types' grasps, the asked type first, up to ``restarts``
+            plans = [p for group in zip_longest(*found) for p in group if p is not None]
+            plans = plans[: self.restarts]
+            if not plans:
+                verdicts: dict[str, int] = {}
+                for error in errors:
+                    for k, v in error.verdicts.items():
+                        verdicts[k] = verdicts.get(k, 0) + v
+                raise NoFeasiblePlanError(
+                    f"planner {self.name!r}: the heuristic found no feasible starting grasp "
+                    f"({verdicts})",
+                    verdicts,
+                )
         thetas = [
             np.asarray(theta_from_world(p.palm_pose, p.preshape, feats.frame), dtype=np.float64)
             for p in plans
@@ -232,7 +274,8 @@ class _LearnedPlanner:
         self, model: Any, o: np.ndarray, thetas: list[np.ndarray], feats: Any, gtype: GraspType
     ) -> tuple[InferenceResult, dict[str, Any]]:
         """MAP from every start; each result is checked against the perceived scene and, when
-        infeasible, pulled back toward its (feasible) start; the lowest objective wins.
+        infeasible, pulled back toward its (feasible) start; the result with the highest
+        predicted success wins (``select="objective"``: the lowest objective).
 
         Returns:
             The chosen result (with the type ``gtype``) and what happened to each start.
@@ -267,7 +310,11 @@ class _LearnedPlanner:
             trace.append(
                 {"objective": result.objective, "iterations": result.n_iterations, "pulled": pulled}
             )
-            if best is None or result.objective < best.objective:
+            if best is None or (
+                result.success_probability > best.success_probability
+                if self.select == "probability"
+                else result.objective < best.objective
+            ):
                 best = result
         assert best is not None
         return best, {"starts": trace}
@@ -322,9 +369,11 @@ class TypeAwarePlanner(_LearnedPlanner):
             against the perceived scene and pull an infeasible one back toward its start; the
             lowest objective wins. ``"paper"``: the paper's inference (one start, the heuristic's
             literal grasp on the face closest to the camera; unbounded palm; no check).
-        restarts: Starting grasps per type (mode "feasible").
+        restarts: Starting grasps (mode "feasible"): the feasible heuristic's first grasps of
+            each type, interleaved, the requested type's first.
         trust_position: Trust-region radius of the palm position [m] (None: unbounded).
         trust_rotation: Trust-region radius of each palm orientation angle [rad].
+        select: How one result is chosen among the starts' (:data:`SELECT_RULES`).
 
     Raises:
         ModelNotFoundError: No model file. ModelFileError / ProtocolMismatchError: unusable model.
@@ -375,7 +424,7 @@ class TypeFreePlanner(_LearnedPlanner):
 
     Args:
         model_path, protocol_hash, prior_weight, max_iterations, heuristic, seed,
-            check_protocol, mode, restarts, trust_position, trust_rotation: As for
+            check_protocol, mode, restarts, trust_position, trust_rotation, select: As for
             :class:`TypeAwarePlanner` (the same inference budget).
         default_type: Type executed when ``plan`` is given none.
         init_type: Type whose heuristic grasp (standoff) initialises inference.
@@ -396,9 +445,10 @@ class TypeFreePlanner(_LearnedPlanner):
         init_type: str = "precision",
         check_protocol: bool = True,
         mode: str = "feasible",
-        restarts: int = 3,
+        restarts: int = 4,
         trust_position: float | None = 0.03,
         trust_rotation: float | None = 0.25,
+        select: str = "probability",
     ) -> None:
         super().__init__(
             model_path=model_path,
@@ -412,6 +462,7 @@ class TypeFreePlanner(_LearnedPlanner):
             restarts=restarts,
             trust_position=trust_position,
             trust_rotation=trust_rotation,
+            select=select,
         )
         self.default_type = parse_grasp_type(default_type)
         self.init_type = parse_grasp_type(init_type)
