@@ -4,7 +4,7 @@ For GraspType-v0 (arm) and GraspTypeFloating-v0 (floating hand), on the built-in
 convex geom, primitive-like) and on the CoACD-decomposed YCB 006 mustard bottle and 019 pitcher
 (needs ``GRASP_TYPE_BENCH_YCB``), each trial is one ``reset`` (object standing upright at a random
 spot of a 10 x 20 cm patch, settle, park, depth render) plus one ``step`` with a scripted power side
-grasp computed from the true pose (``grasp_type_bench.envs.scripted``, as in the env tests),
+grasp computed from the true pose (``grasp_type_bench.sim.scripted``, as in the env tests),
 which reaches the close and lift phases.
 
 Reported per configuration (best of ``--repeats`` blocks of ``--trials`` trials):
@@ -49,8 +49,8 @@ import numpy as np  # noqa: E402
 
 import grasp_type_bench  # noqa: E402, F401  (registers the envs)
 from grasp_type_bench.configs import coerce_config  # noqa: E402
-from grasp_type_bench.envs.scripted import power_side_action, upright_pose  # noqa: E402
 from grasp_type_bench.sim.executor import TrialConfig  # noqa: E402
+from grasp_type_bench.sim.scripted import power_side_action, upright_pose  # noqa: E402
 
 #: Object positions [m]: where the scripted side grasp is reachable for every object.
 PATCH = ((0.58, 0.64), (-0.05, 0.05))

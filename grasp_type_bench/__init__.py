@@ -23,6 +23,8 @@ from grasp_type_bench.errors import (
     GraspTypeBenchError,
     InvalidActionError,
     ModelCompileError,
+    ObjectSettleError,
+    ProtocolMismatchError,
     SegmentationError,
 )
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
@@ -39,6 +41,8 @@ __all__ = [
     "GraspTypeBenchError",
     "InvalidActionError",
     "ModelCompileError",
+    "ObjectSettleError",
+    "ProtocolMismatchError",
     "SegmentationError",
     "__version__",
     "parse_grasp_type",

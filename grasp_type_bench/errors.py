@@ -13,6 +13,8 @@ __all__ = [
     "GraspTypeBenchError",
     "InvalidActionError",
     "ModelCompileError",
+    "ObjectSettleError",
+    "ProtocolMismatchError",
     "SegmentationError",
 ]
 
@@ -23,6 +25,13 @@ class GraspTypeBenchError(Exception):
 
 class ConfigError(GraspTypeBenchError, ValueError):
     """A configuration value (keyword argument, protocol field, CLI flag) is invalid."""
+
+
+class ProtocolMismatchError(ConfigError):
+    """Results, a model or a planner belong to another protocol than the one they are used with
+    (a results directory of another benchmark protocol, a model trained under other env
+    settings); they are refused, never merged. The one class of this error: the bench and the
+    learning stage re-export it, so catching it catches both."""
 
 
 class InvalidActionError(GraspTypeBenchError, ValueError):
@@ -39,3 +48,27 @@ class ModelCompileError(GraspTypeBenchError, RuntimeError):
 
 class SegmentationError(GraspTypeBenchError, RuntimeError):
     """The object could not be segmented from a depth image (out of view, occluded)."""
+
+
+class ObjectSettleError(GraspTypeBenchError, RuntimeError):
+    """An object placed by ``reset`` did not come to rest on the table.
+
+    Attributes:
+        object_id: The object's id.
+        physics: Name of the physics protocol it was simulated under.
+        placements: Placements tried.
+        problem: What went wrong with the last one (e.g. ``"it left the table"``).
+    """
+
+    def __init__(self, object_id: str, physics: str, placements: int, problem: str) -> None:
+        super().__init__(
+            f"object {object_id!r} did not come to rest on the table under physics protocol "
+            f"{physics!r} after {placements} placement(s): {problem}"
+        )
+        self.object_id = object_id
+        self.physics = physics
+        self.placements = placements
+        self.problem = problem
+
+    def __reduce__(self) -> tuple[type, tuple[str, str, int, str]]:  # picklable across workers
+        return (type(self), (self.object_id, self.physics, self.placements, self.problem))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
+from grasp_type_bench.errors import ConfigError, GraspTypeBenchError, ProtocolMismatchError
 
 __all__ = [
     "BenchmarkRunError",
@@ -20,10 +20,6 @@ class UnknownProtocolError(ConfigError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
-
-
-class ProtocolMismatchError(ConfigError):
-    """A results directory holds results of another protocol; they are refused, not merged."""
 
 
 class RecordSchemaError(GraspTypeBenchError, ValueError):

@@ -1,10 +1,15 @@
 """The real trial function: one benchmark task in GraspType-v0 with a registered planner.
 
 Each worker process keeps one env per (env id, physics, spawn region) and one planner per
-(name, kwargs); scenes are compiled once per object. The observation of an (object, pose) is
-rendered once and reused for every planner and grasp type (the runner sends those tasks to the
-same worker in order), so every planner sees byte-identical inputs. The env is still reset with
-the pose seed before each trial, which restores the identical simulator state (tested).
+(name, kwargs); scenes are compiled once per object. The env is reset with the pose seed before
+each trial, which restores the identical simulator state (tested) and renders the depth image
+again; the planners get the first observation of an (object, pose) in this worker, kept (the
+runner sends those tasks to the same worker in order), so every planner sees byte-identical
+inputs.
+
+Success means the same here as in the env (:func:`outcome_fields`): a plan of another type
+than the requested one is refused before it runs, so the env's verdict against the action's
+type is the verdict against the requested type.
 """
 
 from __future__ import annotations
@@ -23,10 +28,10 @@ from grasp_type_bench.bench.protocol import BenchmarkProtocol
 from grasp_type_bench.bench.records import RECORD_SCHEMA_VERSION, collect_provenance
 from grasp_type_bench.envs.grasp_type_env import GraspTypeEnv
 from grasp_type_bench.errors import GraspTypeBenchError, InvalidActionError, SegmentationError
-from grasp_type_bench.grasp_types import parse_grasp_type
+from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.planners.errors import NoFeasiblePlanError
 
-__all__ = ["run_trial", "run_trial_in"]
+__all__ = ["outcome_fields", "run_trial", "run_trial_in"]
 
 _ENVS: dict[str, gym.Env] = {}
 _PLANNERS: dict[str, Any] = {}
@@ -141,6 +146,34 @@ def _asset_hashes(env: gym.Env, object_id: str) -> dict[str, str]:
     return {object_id: hashlib.sha256(blob.encode()).hexdigest()}
 
 
+def outcome_fields(info: Mapping[str, Any], requested: GraspType) -> dict[str, Any]:
+    """The record's outcome entries from the env's ``step`` info of an executed plan.
+
+    One meaning of success for env and bench: the env judges a trial against the type its
+    action asked for (``info["planned_type"]``: ``type_match``, ``success``, ``wrong_type``),
+    and the bench executes only plans of the requested type (a plan of another type is refused
+    before the env sees it), so the env's verdict is the record's: ``type_match`` is
+    ``executed_type == requested_type`` and ``success`` a lift with the requested type.
+
+    Raises:
+        GraspTypeBenchError: ``info`` is of an action of another type than ``requested``.
+    """
+    if info["planned_type"] != requested.label:
+        raise GraspTypeBenchError(
+            f"the env judged a {info['planned_type']!r} action, but {requested.label!r} was "
+            "requested: only plans of the requested type are executed"
+        )
+    return {
+        "executed_type": str(info["executed_type"]),
+        "lift_success": bool(info["lift_success"]),
+        "in_hand": bool(info["in_hand"]),
+        "type_match": bool(info["type_match"]),
+        "success": bool(info["success"]),
+        "failure_reason": str(info["failure_reason"]),
+        "sim_time_s": float(info["sim_time"]),
+    }
+
+
 def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one task (see :func:`grasp_type_bench.bench.runner.make_task`); returns a record dict."""
     return run_trial_in(None, task)
@@ -239,22 +272,11 @@ def run_trial_in(env: gym.Env | None, task: Mapping[str, Any]) -> dict[str, Any]
             plan = None
     if plan is not None:
         record.update(
-            executed_type=info["executed_type"],
-            lift_success=bool(info["lift_success"]),
-            in_hand=bool(info["in_hand"]),
-            type_match=info["executed_type"] == requested.label,
-            sim_time_s=float(info["sim_time"]),
+            outcome_fields(info, requested),
             diagnostics={
                 "plan": dict(plan.diagnostics),
                 "trial": {k: info[k] for k in ("contacts", "object_rise", "steps", "detail")},
             },
         )
-        success = record["lift_success"] and record["type_match"]
-        reason = info["failure_reason"]
-        if reason == "wrong_type" and success:  # planner planned another type than requested
-            reason = "none"
-        if reason == "none" and not success:
-            reason = "wrong_type"
-        record.update(success=success, failure_reason=reason)
     record["wall_time_s"] = time.perf_counter() - start
     return record

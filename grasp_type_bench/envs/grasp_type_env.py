@@ -22,10 +22,10 @@ from grasp_type_bench.envs.rendering import (
     view_camera,
 )
 from grasp_type_bench.envs.scene_cache import CompiledScene, SceneCache
-from grasp_type_bench.errors import ConfigError, GraspTypeBenchError
+from grasp_type_bench.errors import ConfigError, GraspTypeBenchError, ObjectSettleError
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.camera_config import CameraConfig
-from grasp_type_bench.sim.executor import TrialConfig
+from grasp_type_bench.sim.executor import TrialConfig, diverged
 from grasp_type_bench.sim.physics import PhysicsProtocol, physics_protocol
 from grasp_type_bench.sim.poses import matrix_to_pose
 
@@ -76,18 +76,22 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
     :class:`~grasp_type_bench.errors.InvalidActionError` naming the field.
 
     **Trial** (``step``): IK to a pre-grasp pose 10 cm behind the grasp along the approach axis
-    and to the grasp (unreachable -> ``unreachable``); straight-line approach with the preshape
-    (robot touching table or object -> ``approach_collision``); close with the type's controller
+    and to the grasp (unreachable -> ``unreachable``); the robot placed at the pre-grasp
+    (touching the object, or in the table -> ``pregrasp_collision``); straight-line approach
+    with the preshape (arm touching table or object, palm in the table, or hand touching the
+    object before the last 2 cm -> ``approach_collision``); close with the type's controller
     (power: finger joints 1-3 and thumb 14-15; precision: finger joints 1-2 and thumb 14-15; each
     finger stops when its closing joints stall), stiffen; lift 15 cm; hold 0.3 s; judge.
 
-    **Success**: ``lift_success`` (the object ends >= 5 cm above its rest height and off the table)
-    and ``executed_type == planned type`` (executed type from contact forces, see
-    :mod:`grasp_type_bench.sim.contacts`). Reward 1.0 on success, else 0.0. ``info`` holds
-    lift_success, in_hand, executed_type, type_match, success, failure_reason (closed list in
-    :class:`~grasp_type_bench.sim.outcome.FailureReason`), contacts per hand link [N], object
-    displacement relative to the palm [m], simulated time [s], physics steps, and the object id and
-    true pose (for analysis only, not for planners).
+    **Success**: ``lift_success`` (the object ends >= 5 cm above its rest height, off the table,
+    held by the hand through the hold) and ``executed_type`` equal to the type the action asked
+    for (``action["grasp_type"]``, reported as ``planned_type``; executed type from contact
+    forces, see :mod:`grasp_type_bench.sim.contacts`). The benchmark executes only plans of the
+    type it requested, so its ``success`` is this one. Reward 1.0 on success, else 0.0.
+    ``info`` holds lift_success, in_hand, executed_type, type_match, success, failure_reason
+    (closed list in :class:`~grasp_type_bench.sim.outcome.FailureReason`), contacts per hand
+    link [N], object displacement relative to the palm [m], simulated time [s], physics steps,
+    and the object id and true pose (for analysis only, not for planners).
 
     **Randomisation** (all from ``reset(seed=...)``): object (uniform over ``object_ids``), its
     pose (upright, or with ``placement="resting"`` a resting pose by its stable-pose
@@ -129,7 +133,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             meshes that would topple). ``"resting"``: a stable resting pose drawn by its
             probability (objects often lie on their side: a harder variant).
         camera: Dict of :class:`~grasp_type_bench.sim.camera_config.CameraConfig` fields.
-        physics: A named physics protocol (``"v1"``, the default, or ``"v0"``; see
+        physics: A named physics protocol (``"v2"``, the default, ``"v1"`` or ``"v0"``; see
             :data:`~grasp_type_bench.sim.physics.PHYSICS_PROTOCOLS`) or a dict of
             :class:`~grasp_type_bench.sim.physics.PhysicsProtocol` fields.
         trial: Dict of :class:`~grasp_type_bench.sim.executor.TrialConfig` fields.
@@ -338,7 +342,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         elapsed = SETTLE_TIME
         half = np.array(C.TABLE_SIZE) / 2.0
         while True:
-            if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+            if diverged(data):
                 return "the physics diverged"
             pos = data.body(C.OBJECT_BODY).xpos
             off = np.abs(pos[:2] - np.array(C.TABLE_CENTER_XY)) > half
@@ -396,10 +400,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             if problem is None or explicit or placements >= PLACEMENT_ATTEMPTS:
                 break
         if problem is not None:
-            raise GraspTypeBenchError(
-                f"object {object_id!r} did not come to rest on the table under physics protocol "
-                f"{self.physics.name!r} after {placements} placement(s): {problem}"
-            )
+            raise ObjectSettleError(object_id, self.physics.name, placements, problem)
         how["placement_attempts"] = placements
         self._scene = scene
         self._needs_reset = False

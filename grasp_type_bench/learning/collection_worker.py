@@ -193,12 +193,6 @@ def close_worker() -> None:
         env.close()
 
 
-def _object_in(message: str) -> str:
-    """The object id quoted first in an env error message ("object 'x' did not ..."), or ""."""
-    parts = message.split("'")
-    return parts[1] if message.startswith("object '") and len(parts) > 2 else ""
-
-
 def run_trial(spec: TrialSpec) -> dict[str, Any]:
     """Run one trial in this process's env (:func:`init_worker` first).
 
@@ -210,7 +204,12 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
         (20, 20, 20) bool, ``executed_type`` code (-1 for none), ``lift_success``,
         ``type_match``, ``success``, ``face``.
     """
-    from grasp_type_bench.errors import ConfigError, GraspTypeBenchError, SegmentationError
+    from grasp_type_bench.errors import (
+        ConfigError,
+        GraspTypeBenchError,
+        ObjectSettleError,
+        SegmentationError,
+    )
     from grasp_type_bench.perception import theta_from_world
 
     env, heuristic = _STATE["env"], _STATE["heuristic"]
@@ -228,7 +227,7 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
         record.update(
             planned=False,
             failure_reason=RESET_FAILED,
-            object_id=_object_in(str(exc)),
+            object_id=exc.object_id if isinstance(exc, ObjectSettleError) else "",
             object_pose=np.full((4, 4), np.nan),
             resting_index=-1,
             spawn_xy=np.full(2, np.nan),

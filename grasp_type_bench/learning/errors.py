@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from grasp_type_bench.errors import AssetNotFoundError, ConfigError, GraspTypeBenchError
+from grasp_type_bench.errors import AssetNotFoundError, GraspTypeBenchError, ProtocolMismatchError
 
 __all__ = [
     "DatasetError",
@@ -32,7 +32,3 @@ class ModelFileError(LearningError, ValueError):
 
 class ModelNotFoundError(LearningError, AssetNotFoundError):
     """No model file at the given path (or no bundled model in ``assets/models``)."""
-
-
-class ProtocolMismatchError(LearningError, ConfigError):
-    """A model was trained under another protocol than the one it is used with."""

@@ -25,11 +25,27 @@ from grasp_type_bench.sim.pinch import PinchCloser
 from grasp_type_bench.sim.poses import pose_to_matrix
 from grasp_type_bench.sim.trial_config import TrialConfig
 
-__all__ = ["GraspExecutor", "TrialConfig"]
+__all__ = ["GraspExecutor", "TrialConfig", "diverged"]
 
 
 class SimUnstable(Exception):
     """Internal: the physics diverged during a trial."""
+
+
+#: MuJoCo's warnings of a diverged simulation (each resets the data).
+_DIVERGED = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+
+
+def diverged(data: mujoco.MjData) -> bool:
+    """Whether the physics diverged: MuJoCo warned of a bad qpos, qvel or qacc since the last
+    ``mj_resetData`` (it then resets the data itself, so the state alone does not show it), or
+    ``qpos`` is non-finite."""
+    bad = sum(data.warning[w].number for w in _DIVERGED)
+    return bool(bad > 0 or not np.isfinite(data.qpos).all())
 
 
 class GraspExecutor:
@@ -84,9 +100,10 @@ class GraspExecutor:
     def _chunk(self, data: mujoco.MjData) -> None:
         mujoco.mj_step(self.model, data, nstep=self._substeps)
         self._steps += self._substeps
-        bad = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
-        if bad > 0 or not np.isfinite(data.qpos).all():
-            raise SimUnstable("physics diverged (bad qacc / non-finite state)")
+        # MuJoCo resets the data when it meets a bad qpos, qvel or qacc: the trial would go on
+        # from the model's default state, so any of the three ends it
+        if diverged(data):
+            raise SimUnstable("physics diverged (bad qpos / qvel / qacc, non-finite state)")
         if self.observer is not None:
             self.observer(data, self._phase)
 
@@ -164,7 +181,8 @@ class GraspExecutor:
                 return True
         return False
 
-    def _object_in_palm(self, data: mujoco.MjData) -> np.ndarray:
+    def object_in_palm(self, data: mujoco.MjData) -> np.ndarray:
+        """(3,) the object's origin in the palm frame (site ``hand/palm_grasp``) [m]."""
         rot = data.site_xmat[self._palm_site].reshape(3, 3)
         return np.asarray(rot.T @ (data.xpos[self._object] - data.site_xpos[self._palm_site]))
 
@@ -215,6 +233,10 @@ class GraspExecutor:
         self._phase = "pre_grasp"
         planned = grasp_type.label
         self._rest_z = float(data.xpos[self._object][2])
+        if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+            return self._fail(
+                data, planned, FailureReason.SIM_UNSTABLE, error="non-finite start state"
+            )
         try:
             return self._execute(data, grasp_type, np.asarray(palm_pose), preshape)
         except SimUnstable as exc:
@@ -351,7 +373,7 @@ class GraspExecutor:
             self._chunk(data)
         if not self._contacts.hand_object(data):
             return self._fail(data, planned, FailureReason.NO_CONTACT)
-        in_palm_closed = self._object_in_palm(data)
+        in_palm_closed = self.object_in_palm(data)
 
         # 4. lift and hold; the object must stay in contact with the hand through the hold
         self._enter(data, "lift")
@@ -363,22 +385,36 @@ class GraspExecutor:
             held = held and bool(self._contacts.hand_object(data))
 
         # 5. judge
-        return self._judge(data, planned, in_palm_closed, held)
+        return self.judge(data, planned, self._rest_z, in_palm_closed, held)
 
-    def _judge(
-        self, data: mujoco.MjData, planned: str, in_palm_closed: np.ndarray, held: bool
+    def judge(
+        self,
+        data: mujoco.MjData,
+        planned: str,
+        rest_z: float,
+        in_palm_closed: np.ndarray,
+        held: bool,
     ) -> TrialOutcome:
+        """The trial's verdict on the state at the end of the hold (docs/env.md, "Success").
+
+        Args:
+            data: The scene's data at the end of the hold (contacts of its last step).
+            planned: The type the action asked for (``"precision"`` / ``"power"``).
+            rest_z: Height of the object's origin at rest, before the trial [m].
+            in_palm_closed: (3,) :meth:`object_in_palm` when the fingers had closed [m].
+            held: The object touched the hand at every control period of the hold.
+        """
         cfg = self.config
         contacts = self._contacts.hand_object(data)
         per_link: dict[str, float] = {}
         for name, force in contacts:
             per_link[name] = per_link.get(name, 0.0) + force
         executed = classify_grasp(((link_class(n), f) for n, f in contacts), cfg.type_rule).value
-        rise = self._rise(data)
+        rise = float(data.xpos[self._object][2]) - rest_z
         # lifted: high enough, off the table, and held by the hand through the hold (an object
         # falling past the hand is not lifted)
         lifted = rise >= cfg.success_rise and held and not self._object_table_contact(data)
-        slip = float(np.linalg.norm(self._object_in_palm(data) - in_palm_closed))
+        slip = float(np.linalg.norm(self.object_in_palm(data) - in_palm_closed))
         in_hand = bool(contacts) and slip < cfg.in_hand_slip
         if not lifted:
             reason = FailureReason.LIFT_FAILED

@@ -101,7 +101,7 @@ class PinchCloser:
         self._dt = dt
         self._limits = limits
         self._targets = np.array(start_targets, dtype=np.float64)
-        digits = ("thumb", *config.pinch_fingers)
+        digits: tuple[str, ...] = ("thumb", *config.pinch_fingers)
         self._digits = digits
         self._site = [model.site(f"{C.HAND_PREFIX}{d}_tip").id for d in digits]
         joints = [PINCH_JOINTS[d] for d in digits]
@@ -128,6 +128,16 @@ class PinchCloser:
     def done(self) -> bool:
         """Every pinching tip has stopped."""
         return bool(self._stopped.all())
+
+    @property
+    def digits(self) -> tuple[str, ...]:
+        """The pinching digits: the thumb, then ``pinch_fingers``."""
+        return self._digits
+
+    @property
+    def stopped(self) -> tuple[bool, ...]:
+        """Whether each digit of :attr:`digits` has stopped."""
+        return tuple(bool(x) for x in self._stopped)
 
     @property
     def targets(self) -> np.ndarray:

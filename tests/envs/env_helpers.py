@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from grasp_type_bench.envs.scripted import power_side_action, upright_pose, world_bounds
+from grasp_type_bench.sim.scripted import power_side_action, upright_pose, world_bounds
 
 __all__ = ["FAST_OBJECTS", "power_side_action", "upright_pose", "world_bounds"]
 

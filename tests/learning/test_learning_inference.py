@@ -185,3 +185,45 @@ def test_bad_inputs_raise() -> None:
         infer_type(model, np.zeros(15), np.zeros(13))
     with pytest.raises(ConfigError, match=r"prior_weight must be a finite number >= 0; got -1"):
         InferenceConfig(prior_weight=-1)
+
+
+def test_a_worse_optimiser_result_is_never_returned(monkeypatch: pytest.MonkeyPatch) -> None:
+    # L-BFGS-B can end above its start (a failed line search): the start is returned instead.
+    import scipy.optimize
+
+    import grasp_type_bench.learning.inference as inference
+
+    model = random_model(0, 2)
+    feats, start = np.zeros(15), model.gmm_means[0].copy()
+
+    def worse(fun, x0, **kwargs):
+        result = scipy.optimize.minimize(fun, x0, **kwargs)
+        result.x = np.asarray(x0) + 0.5  # far from the prior's mode: a higher objective
+        return result
+
+    monkeypatch.setattr(inference, "minimize", worse)
+    res = infer_type(model, feats, start)
+    f_start = objective(model, feats, start, 0.5)[0]
+    assert objective(model, feats, start + 0.5, 0.5)[0] > f_start  # the result was worse
+    np.testing.assert_array_equal(res.theta, res.theta_init)
+    assert res.objective == pytest.approx(f_start) and res.objective == res.objective_init
+
+
+def test_the_type_is_chosen_by_objective_not_by_success_probability() -> None:
+    # Precision: certain success (intercept +8) under a prior centred 1 m from the start, which
+    # the trust region keeps it from reaching: a high objective. Power: an even chance at its
+    # prior's mode. The lower objective (power) wins though precision's probability is higher.
+    start = np.concatenate([np.zeros(6), 0.5 * (LO + HI)])
+    far = start.copy()
+    far[0] += 1.0
+    flat = np.zeros(29)
+    models = {
+        GraspType.PRECISION: _shifted(broad_model(far, flat, var=0.01), GraspType.PRECISION, 8.0),
+        GraspType.POWER: _shifted(broad_model(start, flat, var=0.01), GraspType.POWER, 0.0),
+    }
+    config = InferenceConfig(trust_position=0.01, trust_rotation=0.01)
+    plan = infer_grasp(models, np.zeros(15), start, config=config)
+    precision, power = plan.per_type[GraspType.PRECISION], plan.per_type[GraspType.POWER]
+    assert precision.success_probability > 0.99 > 0.5 == pytest.approx(power.success_probability)
+    assert precision.objective > power.objective
+    assert plan.grasp_type is GraspType.POWER and plan.best is power

@@ -199,3 +199,36 @@ def test_small_cloud_in_pixel_order_still_finds_the_table() -> None:
     plane, inliers = fit_table_plane(np.vstack([blob, table]), PerceptionConfig())
     np.testing.assert_allclose(plane, [0, 0, 1, -TABLE_TOP_Z], atol=1e-9)
     assert inliers >= 1500
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_least_squares_refinement_fits_a_noisy_table_closely(seed: int) -> None:
+    # A table seen with 2 mm depth noise: a three-point hypothesis is off by up to ~0.1 deg and
+    # ~0.7 mm; the two orthogonal least-squares refits on its inliers recover the plane.
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(-0.3, 0.3, size=(6000, 2)) + np.array([CX, CY])
+    cloud = np.column_stack([xy, TABLE_TOP_Z + rng.normal(0.0, 0.002, 6000)])
+    plane, _ = fit_table_plane(cloud, PerceptionConfig())
+    tilt = np.degrees(np.arccos(min(1.0, plane[2])))
+    assert tilt < 0.03
+    height_at_centre = -(plane[3] + plane[0] * CX + plane[1] * CY) / plane[2]
+    assert abs(height_at_centre - TABLE_TOP_Z) < 0.2e-3
+
+
+def test_a_larger_steep_surface_is_not_taken_for_the_table() -> None:
+    # A 40 deg ramp with twice the table's points: only near-horizontal hypotheses compete, so
+    # the table wins (without the tilt filter the ramp would, and the fit would be refused).
+    rng = np.random.default_rng(5)
+    table = np.column_stack(
+        [
+            rng.uniform(CX - 0.3, CX + 0.3, 3000),
+            rng.uniform(CY - 0.3, CY + 0.3, 3000),
+            np.full(3000, TABLE_TOP_Z),
+        ]
+    )
+    u, v = rng.uniform(0.0, 0.4, 6000), rng.uniform(-0.3, 0.3, 6000)
+    slope = np.radians(40.0)
+    ramp = np.column_stack([CX + u * np.cos(slope), CY + v, TABLE_TOP_Z + 0.05 + u * np.sin(slope)])
+    plane, inliers = fit_table_plane(np.vstack([ramp, table]), PerceptionConfig())
+    np.testing.assert_allclose(plane, [0, 0, 1, -TABLE_TOP_Z], atol=1e-9)
+    assert inliers > 0.2 * PerceptionConfig().ransac_sample_size
