@@ -1,5 +1,6 @@
-"""The README's main command, reduced: `grasp-type-bench bench` on the smoke protocol, as a user
-runs it (subprocess, from a temporary directory), with the bundled models."""
+"""The README's main command, reduced: `grasp-type-bench bench` on the `smoke-lift` protocol
+(trials that reach the close, the lift and the judgment), as a user runs it (subprocess, from a
+temporary directory), with the bundled models."""
 
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ def test_main_command_reduced(tmp_path: Path) -> None:
             "grasp_type_bench.cli",
             "bench",
             "--protocol",
-            "smoke",
+            "smoke-lift",
             "--out",
             str(out),
             "--no-plots",
@@ -41,5 +42,9 @@ def test_main_command_reduced(tmp_path: Path) -> None:
     assert "paper success %" in proc.stdout
     records = [json.loads(x) for x in (out / "results.jsonl").read_text().splitlines() if x]
     trials = [r for r in records if "planner" in r]
-    assert len(trials) == 3 * 2 * 2  # planners x types x (2 objects x 1 pose)
+    assert len(trials) == 3 * 2 * 3  # planners x types x (3 objects x 1 pose)
+    # the trials get to the judgment: the heuristic lifts the mustard bottle with a power grasp
+    lifted = {(r["planner"], r["requested_type"], r["object_id"]) for r in trials if r["success"]}
+    assert ("heuristic", "power", "builtin/mustard_bottle") in lifted
+    assert any(r["failure_reason"] in ("lift_failed", "no_contact", "wrong_type") for r in trials)
     assert (out / "report.md").exists() and (out / "report.html").exists()

@@ -340,3 +340,18 @@ SMOKE = register_protocol(
         base_seed=7,
     )
 )
+#: Three objects × one pose whose trials reach the close, the lift and the judgment: for tests of
+#: the verdicts and the README's main command. With the feasible heuristic the mustard bottle is
+#: a power success and a precision ``lift_failed``, the lego brick ``no_contact`` and the toy
+#: airplane ``no_feasible_plan``; the oracle lifts five of the six (the airplane's precision
+#: lift slides out of ``in_hand``) and closes on air for the lego's power grasp (pinned in
+#: ``tests/bench/test_bench_smoke_lift.py``).
+SMOKE_LIFT = register_protocol(
+    BenchmarkProtocol(
+        name="smoke-lift",
+        version=1,
+        object_ids=("builtin/mustard_bottle", "builtin/lego_duplo", "builtin/toy_airplane"),
+        poses_per_object=1,
+        base_seed=7,
+    )
+)

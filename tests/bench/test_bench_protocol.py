@@ -127,7 +127,7 @@ def test_unknown_protocol_message() -> None:
         get_protocol("papr")
     assert str(info.value) == (
         "unknown benchmark protocol 'papr'; available: paper, paper-builtin, paper-floating, "
-        "paper-resting, smoke; did you mean 'paper'?"
+        "paper-resting, smoke, smoke-lift; did you mean 'paper'?"
     )
 
 

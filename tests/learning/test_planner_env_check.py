@@ -21,7 +21,7 @@ def test_protocol_differences_name_nested_settings() -> None:
 
 
 @pytest.mark.parametrize("name", ["type-aware", "type-free"])
-@pytest.mark.parametrize("protocol", ["paper", "paper-builtin", "smoke"])
+@pytest.mark.parametrize("protocol", ["paper", "paper-builtin", "smoke", "smoke-lift"])
 def test_bundled_models_match_the_registered_benchmark_protocols(name: str, protocol: str) -> None:
     # The bundled models must be re-collected whenever a default of the trial, camera or
     # physics changes; this fails until they are.
