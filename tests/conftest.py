@@ -34,3 +34,16 @@ def ycb_root() -> Path:
     if not path.is_dir():
         pytest.skip(f"GRASP_TYPE_BENCH_YCB={root} is not a directory")
     return path
+
+
+@pytest.fixture(scope="session")
+def source_tree() -> Path | None:
+    """The tree the YCB data root sits in (``$GRASP_TYPE_BENCH_YCB`` = ``TREE/assets/ycb``), which
+    also holds the original robot facts (``assets/robots``) and the paper's source (``papers``);
+    None when the variable is unset or that layout is not there. Tests that compare with those
+    originals skip their comparison without it."""
+    root = os.environ.get("GRASP_TYPE_BENCH_YCB")
+    if not root:
+        return None
+    tree = Path(root).resolve().parents[1]
+    return tree if (tree / "assets" / "robots").is_dir() else None

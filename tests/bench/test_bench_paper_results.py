@@ -16,9 +16,7 @@ from grasp_type_bench.bench.paper_results import (
 )
 from grasp_type_bench.errors import ConfigError
 
-PAPER_TEX = (
-    Path(__file__).resolve().parents[3] / "shared" / "papers" / "lu_hermans_2019_grasp_type.tex"
-)
+PAPER_TEX = Path("papers") / "lu_hermans_2019_grasp_type.tex"  # in the source tree
 
 
 def _figure_rows(tex: str, ylabel: str) -> list[dict[str, float]]:
@@ -31,7 +29,6 @@ def _figure_rows(tex: str, ylabel: str) -> list[dict[str, float]]:
     return rows
 
 
-@pytest.mark.skipif(not PAPER_TEX.is_file(), reason=f"paper source not found at {PAPER_TEX}")
 @pytest.mark.parametrize(
     ("ylabel", "table"),
     [
@@ -39,27 +36,28 @@ def _figure_rows(tex: str, ylabel: str) -> list[dict[str, float]]:
         ("Correct Execution Rate (\\%)", PAPER_CORRECT_EXECUTION),
     ],
 )
-def test_numbers_match_the_paper_figures(ylabel: str, table: dict) -> None:
-    rows = _figure_rows(PAPER_TEX.read_text(), ylabel)
+def test_numbers_match_the_paper_figures(
+    ylabel: str, table: dict, source_tree: Path | None
+) -> None:
+    tex = None if source_tree is None else source_tree / PAPER_TEX
+    if tex is None or not tex.is_file():
+        pytest.skip(f"the paper's source ({PAPER_TEX}) is not beside $GRASP_TYPE_BENCH_YCB")
+    rows = _figure_rows(tex.read_text(), ylabel)
     assert len(rows) == 6
     # The figures' legend order is the order of PAPER_ROW_LEGENDS.
     assert [table[key] for key in PAPER_ROW_LEGENDS] == rows
     assert list(rows[0]) == [*PAPER_OBJECT_LABELS, "All"]
 
 
-def test_reference_rows_match_reference_md_section_7() -> None:
-    alls = {
-        key: (PAPER_SUCCESS[key]["All"], PAPER_CORRECT_EXECUTION[key]["All"])
-        for key in PAPER_SUCCESS
-    }
-    assert alls == {
-        ("type-aware", "precision"): (82.5, 95.0),
-        ("type-aware", "power"): (100.0, 100.0),
-        ("type-free", "precision"): (30.0, 52.5),
-        ("type-free", "power"): (80.0, 87.5),
-        ("heuristic", "precision"): (20.0, 70.0),
-        ("heuristic", "power"): (35.4, 87.5),
-    }
+@pytest.mark.parametrize("table", [PAPER_SUCCESS, PAPER_CORRECT_EXECUTION])
+def test_each_rows_all_column_is_the_mean_over_the_objects(table: dict) -> None:
+    # The paper's "All" pools 5 trials per object: the mean of the object columns (as printed,
+    # to 0.1 %), so a mistyped object or "All" entry shows up here without the paper's source.
+    assert set(table) == set(PAPER_ROW_LEGENDS)
+    for key, row in table.items():
+        assert list(row) == [*PAPER_OBJECT_LABELS, "All"], key
+        mean = sum(row[label] for label in PAPER_OBJECT_LABELS) / len(PAPER_OBJECT_LABELS)
+        assert row["All"] == pytest.approx(mean, abs=0.05), key
 
 
 def test_object_ids_map_to_paper_labels() -> None:

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import subprocess
 import sys
 from typing import Any
 
+import numpy as np
 import pytest
 
 from grasp_type_bench.bench.errors import UnknownProtocolError
@@ -179,7 +181,10 @@ def test_physics_protocol_object_is_stored_as_its_hash() -> None:
 def test_seeds_are_deterministic_distinct_and_keyed_by_id() -> None:
     seeds = {pose_seed(0, obj, pose) for obj in ("a", "b", "c") for pose in range(5)}
     assert len(seeds) == 15
-    assert pose_seed(0, "a", 0) == pose_seed(0, "a", 0)
+    # the documented rule (docs/benchmark.md, "Seeds"), computed here independently
+    for base, obj, pose in ((0, "a", 0), (2019, "006_mustard_bottle", 3)):
+        assert pose_seed(base, obj, pose) == _documented_seed(base, (1, _h(obj), pose))
+        assert planner_seed(base, obj, pose, 2) == _documented_seed(base, (2, _h(obj), pose, 2))
     assert pose_seed(0, "a", 0) != pose_seed(1, "a", 0)
     assert 0 <= pose_seed(0, "a", 0) < 2**63
     # Keyed by id: another object list leaves the pose of "b" unchanged.
@@ -193,6 +198,17 @@ def test_seeds_are_deterministic_distinct_and_keyed_by_id() -> None:
 
 
 PINNED_POSE_SEED = 8744126809360912740
+
+
+def _h(object_id: str) -> int:
+    """First 4 bytes of SHA-256 of the UTF-8 id, big endian."""
+    return int(hashlib.sha256(object_id.encode("utf-8")).hexdigest()[:8], 16)
+
+
+def _documented_seed(base_seed: int, spawn_key: tuple[int, ...]) -> int:
+    """The first two 32-bit words of ``generate_state``, joined into a 63-bit integer."""
+    hi, lo = np.random.SeedSequence(base_seed, spawn_key=spawn_key).generate_state(2).tolist()
+    return (hi * 2**32 + lo) % 2**63
 
 
 def test_paper_object_sets_resolve_to_the_paper_columns() -> None:

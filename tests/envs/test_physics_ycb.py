@@ -8,10 +8,10 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from env_helpers import FAST_OBJECTS, power_side_action, upright_pose, world_bounds
+from env_helpers import power_side_action, upright_pose, world_bounds
 
 import grasp_type_bench  # noqa: F401
-from grasp_type_bench.errors import GraspTypeBenchError
+from grasp_type_bench.errors import ObjectSettleError
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.poses import pose_to_matrix
 from grasp_type_bench.sim.scripted import palm_quat, pinch_grasp_pose
@@ -122,7 +122,6 @@ def test_sim_blowup_is_a_failed_trial_and_env_recovers() -> None:
         assert np.isfinite(obs["depth"]).all()
     finally:
         env.close()
-    assert FAST_OBJECTS  # the helper set stays importable alongside
 
 
 def test_rolling_objects_come_to_rest_or_are_replaced(ycb_root: Path) -> None:
@@ -139,7 +138,7 @@ def test_rolling_objects_come_to_rest_or_are_replaced(ycb_root: Path) -> None:
         off_table = np.eye(4)
         off_table[:3, 3] = [1.5, 0.0, C.TABLE_TOP_Z + 0.1]
         with pytest.raises(
-            GraspTypeBenchError,
+            ObjectSettleError,
             match=r"did not come to rest on the table .* after 1 placement\(s\): it left the table",
         ):
             env.reset(seed=0, options={"object": "005_tomato_soup_can", "pose": off_table})

@@ -16,8 +16,6 @@ from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.primitives import PrimitiveObject
 from grasp_type_bench.sim.scene import build_model
 
-SHARED_FACTS = Path(__file__).resolve().parents[3] / "shared" / "assets" / "robots"
-
 
 @pytest.fixture(scope="module")
 def arm_model() -> mujoco.MjModel:
@@ -54,25 +52,31 @@ def test_every_element_named(arm_model: mujoco.MjModel) -> None:
     assert m.camera(C.CAMERA).id >= 0
 
 
-def test_hand_limits_equal_facts(arm_model: mujoco.MjModel) -> None:
+def _facts(source_tree: Path | None, name: str) -> Path | None:
+    """An original robot facts file beside the YCB data root, if there."""
+    path = None if source_tree is None else source_tree / "assets" / "robots" / name
+    return path if path is not None and path.is_file() else None
+
+
+def test_hand_limits_equal_facts(arm_model: mujoco.MjModel, source_tree: Path | None) -> None:
     shipped = json.loads(asset_path("robots", "allegro_limits.json").read_text())["urdf_limits"]
     for name, joint in zip(shipped, C.HAND_JOINTS, strict=True):
         assert joint.endswith(name)
         np.testing.assert_array_equal(arm_model.joint(joint).range, shipped[name])
         actuator = arm_model.actuator(joint)
         np.testing.assert_array_equal(actuator.ctrlrange, shipped[name])
-    facts = SHARED_FACTS / "allegro_facts.json"
-    if facts.exists():  # the original facts file (development and CI machines)
+    facts = _facts(source_tree, "allegro_facts.json")
+    if facts is not None:  # the original facts file (development and CI machines)
         urdf = json.loads(facts.read_text())["joint_limits_all16_urdf"]
         np.testing.assert_array_equal(C.HAND_JOINT_LIMITS, np.array(list(urdf.values())))
 
 
-def test_arm_limits_equal_facts(arm_model: mujoco.MjModel) -> None:
+def test_arm_limits_equal_facts(arm_model: mujoco.MjModel, source_tree: Path | None) -> None:
     expected = C.arm_joint_limits()
     for k, joint in enumerate(C.ARM_JOINTS):
         np.testing.assert_allclose(arm_model.joint(joint).range, expected[k], atol=1e-12)
-    facts = SHARED_FACTS / "lbr4_facts.json"
-    if facts.exists():
+    facts = _facts(source_tree, "lbr4_facts.json")
+    if facts is not None:
         chain = json.loads(facts.read_text())["chain"]
         for k, link in enumerate(chain):
             np.testing.assert_allclose(
