@@ -379,13 +379,19 @@ class GraspExecutor:
         self._enter(data, "lift")
         self._follow(data, lift_targets, cfg.lift_time)
         self._enter(data, "hold")
-        held = True
-        for _ in range(max(1, round(cfg.hold_time / self._dt))):
-            self._chunk(data)
-            held = held and bool(self._contacts.hand_object(data))
+        held = self.hold(data)
 
         # 5. judge
         return self.judge(data, planned, self._rest_z, in_palm_closed, held)
+
+    def hold(self, data: mujoco.MjData) -> bool:
+        """Hold for ``hold_time`` with the current targets; whether the object touched the hand
+        at every control period (the held-lift rule of :meth:`judge`)."""
+        held = True
+        for _ in range(max(1, round(self.config.hold_time / self._dt))):
+            self._chunk(data)
+            held = held and bool(self._contacts.hand_object(data))
+        return held
 
     def judge(
         self,

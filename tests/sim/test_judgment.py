@@ -111,6 +111,16 @@ def test_the_object_must_touch_the_hand_through_the_hold(scene: Scene) -> None:
     assert scene.judge(scene.lifted, held=True).detail == {}
 
 
+def test_the_hold_reports_whether_the_hand_kept_touching_the_object(scene: Scene) -> None:
+    # held 15 cm up in the hand: touched at every control period, and still lifted after
+    lifted = _copy(scene.model, scene.lifted)
+    assert scene.executor.hold(lifted) is True
+    assert scene.judge(lifted).failure_reason == "none"
+    # the cylinder on the table with the hand parked away: never touched
+    resting = _copy(scene.model, scene.resting)
+    assert scene.executor.hold(resting) is False
+
+
 def test_a_lift_with_the_other_type_is_wrong_type(scene: Scene) -> None:
     out = scene.judge(scene.lifted, planned="precision")
     assert out.lift_success and out.executed_type == "power"
