@@ -6,6 +6,7 @@ from grasp_type_bench.errors import ConfigError, GraspTypeBenchError, ProtocolMi
 
 __all__ = [
     "BenchmarkRunError",
+    "PlannerChangedError",
     "ProtocolMismatchError",
     "RecordSchemaError",
     "ResultsNotFoundError",
@@ -20,6 +21,11 @@ class UnknownProtocolError(ConfigError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
+
+
+class PlannerChangedError(ProtocolMismatchError):
+    """A results directory holds a planner's trials under another identity (version, package,
+    model or keyword arguments); they are neither reused nor mixed with the new ones."""
 
 
 class RecordSchemaError(GraspTypeBenchError, ValueError):

@@ -355,3 +355,23 @@ SMOKE_LIFT = register_protocol(
         base_seed=7,
     )
 )
+
+# The larger protocols are derived from the paper protocol objects (arm: ``PAPER``, floating:
+# ``PAPER_FLOATING``), so every change to those (objects, placement, camera, trial settings,
+# version) carries over; only the names and the pose count or the object set differ, and so do
+# their hashes.
+
+#: The paper's 8 objects × 25 poses (200 trials per planner and type): rows that separate planners.
+#: At n = 200 a 32.5 % row spans Wilson [26.4, 39.3] %, against [20.1, 48.0] % at n = 40.
+PAPER_LARGE = register_protocol(dataclasses.replace(PAPER, name="paper-large", poses_per_object=25))
+#: ``paper-large`` with the floating hand (``paper-floating`` × 25 poses): no arm, no reach.
+PAPER_LARGE_FLOATING = register_protocol(
+    dataclasses.replace(PAPER_FLOATING, name="paper-large-floating", poses_per_object=25)
+)
+#: Generalisation: every YCB object with a mesh in the data root (object set ``ycb-all``,
+#: resolved at run time; ``grasp_type_bench.bench.object_sets``) × the paper's 5 poses.
+YCB_ALL = register_protocol(dataclasses.replace(PAPER, name="ycb-all", object_set="ycb-all"))
+#: ``ycb-all`` with the floating hand (``paper-floating`` on the ``ycb-all`` objects).
+YCB_ALL_FLOATING = register_protocol(
+    dataclasses.replace(PAPER_FLOATING, name="ycb-all-floating", object_set="ycb-all")
+)

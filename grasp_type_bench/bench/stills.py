@@ -88,8 +88,8 @@ def render_stills(
 
     Args:
         results_dir: The benchmark's results directory.
-        planner_kwargs: Keyword arguments per planner name the run used (records do not store
-            them; default: none).
+        planner_kwargs: Keyword arguments per planner name to re-run with (default: those of
+            the record's planner identity; schema-1 records, which lack it: none).
         view: :class:`~grasp_type_bench.envs.rendering.ViewCamera` fields (default 480 x 360).
     """
     from grasp_type_bench.bench.replay import replay_trial, still_frame
@@ -109,6 +109,8 @@ def render_stills(
             if record is None:
                 continue
             kwargs = (planner_kwargs or {}).get(planner)
+            if kwargs is None and record.planner_identity is not None:
+                kwargs = dict(record.planner_identity["kwargs"])  # as the trial ran (schema 2)
             task = make_task(
                 protocol,
                 planner,

@@ -124,12 +124,41 @@ def test_paper_protocols() -> None:
     assert smoke.poses_per_object == 1
 
 
+@pytest.mark.parametrize(
+    ("name", "base", "changes"),
+    [
+        ("paper-large", "paper", {"poses_per_object": 25}),
+        ("paper-large-floating", "paper-floating", {"poses_per_object": 25}),
+        ("ycb-all", "paper", {"object_set": "ycb-all"}),
+        ("ycb-all-floating", "paper-floating", {"object_set": "ycb-all"}),
+    ],
+)
+def test_large_protocols_are_the_paper_protocols_with_few_changes(
+    name: str, base: str, changes: dict
+) -> None:
+    # derived from the paper protocol objects: every other field (version, seeds, placement,
+    # trial settings, camera, physics) follows them, and the hash tells them apart
+    paper, large = get_protocol(base).to_dict(), get_protocol(name).to_dict()
+    assert large == {**paper, "name": name, **changes}
+    assert get_protocol(name).hash() != get_protocol(base).hash()
+    assert get_protocol("paper-floating").env_id == "GraspTypeFloating-v0"
+
+
+def test_paper_large_rows_have_200_trials() -> None:
+    from grasp_type_bench.bench.runner import enumerate_tasks, resolve_object_ids
+
+    large = get_protocol("paper-large")
+    tasks = enumerate_tasks(large, ["a"], resolve_object_ids(large))
+    assert len(tasks) == 8 * 25 * 2  # 200 per (planner, type)
+
+
 def test_unknown_protocol_message() -> None:
     with pytest.raises(UnknownProtocolError) as info:
         get_protocol("papr")
     assert str(info.value) == (
         "unknown benchmark protocol 'papr'; available: paper, paper-builtin, paper-floating, "
-        "paper-resting, smoke, smoke-lift; did you mean 'paper'?"
+        "paper-large, paper-large-floating, paper-resting, smoke, smoke-lift, ycb-all, "
+        "ycb-all-floating; did you mean 'paper'?"
     )
 
 
