@@ -21,7 +21,9 @@ class FailureReason(str, enum.Enum):
     ``lift_failed``: the object did not end at least 5 cm above its rest height, off the table,
     held by the hand through the hold.
     ``wrong_type``: lifted, but the executed grasp type differs from the planned one.
-    ``sim_unstable``: the physics diverged (NaN / MuJoCo instability warning).
+    ``sim_unstable``: the physics diverged (a non-finite state, or MuJoCo's bad qpos / qvel /
+    qacc warning, after which it resets the data itself), or the trial started from a
+    non-finite state.
     """
 
     NONE = "none"
@@ -39,10 +41,12 @@ class TrialOutcome:
     """What happened in one trial.
 
     Attributes:
-        planned_type: The grasp type the action asked for (``"precision"``/``"power"``).
+        planned_type: The grasp type the action asked for (``"precision"``/``"power"``); the
+            type ``type_match`` and ``success`` are judged against (the benchmark's requested
+            type: it executes only plans of that type).
         executed_type: Type judged from contacts at the end of the hold (``"none"`` if no contact).
         lift_success: The paper's rule: the object ends >= 5 cm above its rest height, off
-            the table.
+            the table, and touched the hand at every control period of the hold.
         in_hand: At the end, the object touches the hand and moved < 3 cm relative to the palm
             since the fingers closed.
         failure_reason: One of :class:`FailureReason` values.
