@@ -308,7 +308,12 @@ class _LearnedPlanner:
                     )
                 pulled = 1.0 - share
             trace.append(
-                {"objective": result.objective, "iterations": result.n_iterations, "pulled": pulled}
+                {
+                    "objective": result.objective,
+                    "success_probability": result.success_probability,
+                    "iterations": result.n_iterations,
+                    "pulled": pulled,
+                }
             )
             if best is None or (
                 result.success_probability > best.success_probability
@@ -367,7 +372,7 @@ class TypeAwarePlanner(_LearnedPlanner):
         mode: ``"feasible"`` (default): start from the feasible heuristic's first ``restarts``
             grasps, bound the palm to a trust region around each start, check each result
             against the perceived scene and pull an infeasible one back toward its start; the
-            lowest objective wins. ``"paper"``: the paper's inference (one start, the heuristic's
+            result chosen by ``select`` wins. ``"paper"``: the paper's inference (one start, the heuristic's
             literal grasp on the face closest to the camera; unbounded palm; no check).
         restarts: Starting grasps (mode "feasible"): the feasible heuristic's first grasps of
             each type, interleaved, the requested type's first.

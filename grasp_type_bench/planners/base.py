@@ -31,6 +31,8 @@ LIMIT_TOL = 1e-9
 #: perception or inference) does not reach the simulation, whose contacts amplify any difference
 #: into another outcome. 0.1 µm and 0.1 µrad are far below what a robot can execute.
 PLAN_GRID = 1e-7
+#: :data:`PLAN_GRID` as decimals (``np.round(x, 7)``: a value on the grid, like 0.9, stays itself).
+PLAN_DECIMALS = 7
 
 
 def _read_only(values: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
@@ -46,7 +48,7 @@ def _read_only(values: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
 def _on_grid(values: np.ndarray, unit_tail: bool = False) -> np.ndarray:
     """``values`` rounded to :data:`PLAN_GRID` (read-only); with ``unit_tail`` the last four
     (a quaternion) are renormalised after rounding (deterministic: equal inputs, equal output)."""
-    out = np.round(np.asarray(values, dtype=np.float64) / PLAN_GRID) * PLAN_GRID
+    out = np.round(np.asarray(values, dtype=np.float64), PLAN_DECIMALS)
     if unit_tail:
         out[3:] /= np.linalg.norm(out[3:])
     out.setflags(write=False)

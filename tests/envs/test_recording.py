@@ -68,7 +68,8 @@ def test_recording_does_not_change_the_outcome() -> None:
     try:
         assert out_recorded == out_plain
         # 50 frames/s = one per 20 ms control period: every observer call
-        assert len(recorded.unwrapped.trial_frames) == 1 + out_plain["steps"] // 5
+        per_period = round(0.02 / plain.unwrapped.physics.timestep)
+        assert len(recorded.unwrapped.trial_frames) == 1 + out_plain["steps"] // per_period
     finally:
         recorded.close()
         plain.close()

@@ -218,7 +218,8 @@ def test_trial_seeds_follow_seed_sequence_spawn() -> None:
 
 def test_data_protocol_hash_covers_what_changes_the_data() -> None:
     base = data_protocol_hash({"spawn_region": "train"})
-    assert base == data_protocol_hash({"spawn_region": "train", "physics": "v1"})
+    assert base == data_protocol_hash({"spawn_region": "train", "physics": "v2"})  # the default
+    assert base != data_protocol_hash({"spawn_region": "train", "physics": "v1"})
     assert base != data_protocol_hash({"spawn_region": "test"})
     assert base != data_protocol_hash({"spawn_region": "train", "trial": {"lift_height": 0.1}})
     assert base != data_protocol_hash({"spawn_region": "train", "camera": {"focal_px": 300.0}})

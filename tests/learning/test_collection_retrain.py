@@ -44,8 +44,8 @@ from grasp_type_bench.planners import make_planner  # noqa: E402
 
 #: Trials of the bundled model's collection (seed 0): index -> success, per type.
 TRIALS = {
-    "precision": {**dict.fromkeys(range(6), False), 164: True, 298: True, 372: True},
-    "power": {**dict.fromkeys((0, 1, 2, 4, 5, 6), False), 3: True, 14: True, 24: True},
+    "precision": {**dict.fromkeys((0, 1, 2, 3, 5, 6), False), 8: True, 19: True, 20: True},
+    "power": {**dict.fromkeys((3, 7, 8, 12, 13, 18), False), 1: True, 2: True, 4: True},
 }
 
 
@@ -80,7 +80,7 @@ def test_models_trained_through_the_python_api_check_their_env(
     # records it and the planners refuse an env with other settings.
     dataset = load_dataset(collected)
     assert dataset.execution_protocol == execution_protocol({"spawn_region": "train"})
-    models = train_models(dataset, GraspModelConfig(k=3, prior_on="all"))
+    models = train_models(dataset, GraspModelConfig(k=3, failure_ratio=2, prior_on="all"))
     assert models.metadata["execution_protocol"] == dataset.execution_protocol
     path = save_models(models, tmp_path / "api.npz")
     planner = make_planner("type-aware", model_path=str(path))
@@ -94,6 +94,7 @@ def test_train_cli_on_the_collected_set_then_plan_in_the_env(
 ) -> None:
     model = tmp_path / "model.npz"
     argv = ["train", "--data", str(collected), "--out", str(model), "--k", "3"]
+    argv += ["--failure-ratio", "2"]
     assert main([*argv, "--prior-on", "all"]) == 0
     printed = capsys.readouterr().out
     assert "trained on 18 of 18 grasps" in printed and f"wrote {model}" in printed

@@ -50,13 +50,18 @@ def test_train_writes_a_model_and_prints_the_table(tmp_path: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
-    assert lines[0].startswith("trained on 48 of 140 grasps from ")
-    assert "k = 8, prior on all, seed 3, features from voxel PCA, protocol hash cli" in lines[0]
+    # k = 8 successes and 8 failures (balanced, the default) per type
+    assert lines[0].startswith("trained on 32 of 140 grasps from ")
+    assert (
+        "k = 8, failure ratio 1, C = 0.1, standardised, prior on all, seed 3, "
+        "features from voxel PCA, protocol hash cli" in lines[0]
+    )
     assert lines[1].split()[:2] == ["classifier", "(leave-one-out)"]
     assert [ln.split()[0] for ln in lines[3:6]] == ["precision", "power", "type-free"]
     assert lines[-1] == f"wrote {out}"
     models = load_models(out)
     assert models.config.k == 8 and models.config.prior_on == "all" and models.config.seed == 3
+    assert models.config.C == 0.1 and models.config.standardize
     assert models.pca is not None and models.protocol_hash == "cli"
 
 
@@ -69,6 +74,6 @@ def test_train_reports_missing_data_as_an_error(
     assert status == 1
     assert capsys.readouterr().err.startswith(
         "grasp-type-bench train: error: not enough data to compose the training set (precision: "
-        "need 20 successes and 40 failures"
+        "need 200 successes and 200 failures"
     )
     assert not (tmp_path / "m.npz").exists()

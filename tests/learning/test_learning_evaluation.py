@@ -55,14 +55,32 @@ def test_table_shows_ours_next_to_the_paper() -> None:
         "n",
         "succ",
         "acc",
+        "95%",
+        "CI",
         "paper",
         "F1",
         "paper",
+        "AUC",
+        "trivial",
     ]
-    rows = {" ".join(line.split()[:-6]): line.split()[-6:] for line in table[2:]}
+    # n, succ, acc, the CI's two ends, the paper's acc, F1, the paper's F1, AUC, trivial
+    rows = {" ".join(line.split()[:-10]): line.split()[-10:] for line in table[2:]}
     p = result.per_type[GraspType.PRECISION]
-    assert rows["precision"] == ["60", "20", f"{p.accuracy:.2f}", "0.85", f"{p.f1:.2f}", "0.78"]
-    assert rows["power"][3] == "0.87" and rows["power"][5] == "0.81"
-    assert rows["type-free"][:2] == ["120", "40"] and rows["type-free"][3] == "0.82"
-    assert rows["type-free on precision"][3:] == ["0.80", "-", "-"]
-    assert rows["type-free on power"][3] == "0.83"
+    low, high = p.accuracy_ci
+    assert rows["precision"] == [
+        "60",
+        "20",
+        f"{p.accuracy:.2f}",
+        f"[{low:.2f},",
+        f"{high:.2f}]",
+        "0.85",
+        f"{p.f1:.2f}",
+        "0.78",
+        f"{p.auc:.2f}",
+        f"{p.baseline:.2f}",
+    ]
+    assert rows["power"][5] == "0.87" and rows["power"][7] == "0.81"
+    assert rows["type-free"][:2] == ["120", "40"] and rows["type-free"][5] == "0.82"
+    assert rows["type-free on precision"][5:8] == ["0.80", "-", "-"]
+    assert rows["type-free on power"][5] == "0.83"
+    assert rows["power"][-1] == "0.67"  # 40 failures of 60: always guessing failure

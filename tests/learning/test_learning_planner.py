@@ -44,7 +44,7 @@ def model_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def _inits(observation, types):
-    heuristic = HeuristicPlanner(plan_noise=False)
+    heuristic = HeuristicPlanner(rule="paper", plan_noise=False)
     feats = heuristic.features(observation)
     cam = observation["camera_pose"][:3, 3]
     inits = {}
@@ -55,7 +55,8 @@ def _inits(observation, types):
 
 
 def test_type_aware_plan_is_map_over_types(observation, model_files) -> None:
-    planner = make_planner("type-aware", model_path=str(model_files["grids"]))
+    # mode "paper": the paper's inference, one start per type, unbounded, compared with MAP itself
+    planner = make_planner("type-aware", model_path=str(model_files["grids"]), mode="paper")
     assert planner.name == "type-aware" and set(planner.supported_types) == set(GraspType)
     plan = planner.plan(observation)
     models = load_models(model_files["grids"])
@@ -70,9 +71,9 @@ def test_type_aware_plan_is_map_over_types(observation, model_files) -> None:
     chosen = min(d["per_type"], key=lambda k: d["per_type"][k]["objective"])
     assert chosen == plan.grasp_type.label
     np.testing.assert_allclose(d["theta"], expected.best.theta, atol=1e-12)
-    # The world plan is the optimised theta expressed in the world frame.
+    # The world plan is the optimised theta expressed in the world frame (on the 1e-7 plan grid).
     np.testing.assert_allclose(
-        theta_from_world(plan.palm_pose, plan.preshape, feats.frame), d["theta"], atol=1e-9
+        theta_from_world(plan.palm_pose, plan.preshape, feats.frame), d["theta"], atol=1e-6
     )
     lo, hi = PRESHAPE_PLANNING_LIMITS[:, 0], PRESHAPE_PLANNING_LIMITS[:, 1]
     assert np.all(plan.preshape >= lo) and np.all(plan.preshape <= hi)
@@ -92,7 +93,7 @@ def test_type_aware_honours_the_requested_type(observation, model_files) -> None
 
 
 def test_type_free_plans_one_theta_for_both_types(observation, model_files) -> None:
-    planner = make_planner("type-free", model_path=str(model_files["grids"]))
+    planner = make_planner("type-free", model_path=str(model_files["grids"]), mode="paper")
     plans = {t: planner.plan(observation, grasp_type=t) for t in GraspType}
     assert {t: p.grasp_type for t, p in plans.items()} == {t: t for t in GraspType}
     p, w = plans[GraspType.PRECISION], plans[GraspType.POWER]
@@ -106,6 +107,25 @@ def test_type_free_plans_one_theta_for_both_types(observation, model_files) -> N
         {GraspType.PRECISION: models.type_free}, models.pca.transform(feats.grid), inits
     )
     np.testing.assert_allclose(p.diagnostics["theta"], expected.best.theta, atol=1e-12)
+
+
+@pytest.mark.parametrize("select", ["probability", "objective"])
+def test_feasible_mode_chooses_among_its_starts_by_the_select_rule(
+    observation, model_files, select
+) -> None:
+    planner = make_planner(
+        "type-aware", model_path=str(model_files["grids"]), restarts=4, select=select
+    )
+    plan = planner.plan(observation, grasp_type=GraspType.POWER)
+    starts = plan.diagnostics["starts"]["power"]["starts"]
+    assert len(starts) == 4  # both types' feasible heuristic grasps, interleaved
+    if select == "probability":
+        assert plan.score == max(s["success_probability"] for s in starts)
+    else:
+        assert plan.diagnostics["objective"] == min(s["objective"] for s in starts)
+    assert all(0.0 <= s["pulled"] <= 1.0 for s in starts)
+    with pytest.raises(ConfigError, match=r"select 'best' unknown; valid: \['probability'"):
+        make_planner("type-aware", model_path=str(model_files["grids"]), select="best")
 
 
 def test_model_loading_errors(model_files, tmp_path: Path) -> None:

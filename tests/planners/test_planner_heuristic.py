@@ -99,7 +99,7 @@ def test_palm_sits_the_standoff_outside_every_face(upright_obs, box_fit, gtype, 
         rot = np.array(plan.diagnostics["box_rotation"])
         face_offset = 0.5 * float(np.abs(rot.T @ normal) @ extents)
         out = float((plan.palm_pose[:3] - center) @ normal) - face_offset
-        assert out == pytest.approx(standoff, abs=1e-9), name
+        assert out == pytest.approx(standoff, abs=1e-6), name  # plans are on a 1e-7 grid
         # ... and about the standoff from the true box's surface where the camera sees the face.
         # The robot-side face (-x) is hidden: the box's back is inferred from a partial view
         # (about 2 cm inside the true face for the tilted perception box), so only require the
@@ -121,7 +121,7 @@ def test_palm_axes_follow_the_face_rules(upright_obs, box_fit, tol_deg) -> None:
     for name, plan in plans.items():
         rot = _rotation(plan)
         normal = np.array(plan.diagnostics["face_normal"])
-        assert np.allclose(rot[:, 0], -normal, atol=1e-9)  # palm +x = -face normal
+        assert np.allclose(rot[:, 0], -normal, atol=1e-6)  # palm +x = -face normal (1e-7 grid)
         assert _angle_deg(rot[:, 0], np.array(expected_approach[name])) < tol_deg, name
         if name != "top":
             assert _angle_deg(rot[:, 1], np.array([0.0, 0.0, 1.0])) < tol_deg  # thumb up
@@ -143,7 +143,9 @@ def test_side_palms_keep_the_table_clearance(box_observation) -> None:
         assert literal[name].diagnostics["raised_for_table_clearance"] == 0.0
         assert default[name].palm_pose[2] - TABLE_TOP_Z >= 0.08 - 1e-3
         raised = default[name].diagnostics["raised_for_table_clearance"]
-        assert raised == pytest.approx(default[name].palm_pose[2] - literal[name].palm_pose[2])
+        assert raised == pytest.approx(
+            default[name].palm_pose[2] - literal[name].palm_pose[2], abs=1e-6
+        )
         # Only the height changes: same approach direction, same horizontal position.
         assert np.allclose(default[name].palm_pose[:2], literal[name].palm_pose[:2])
         assert np.allclose(default[name].palm_pose[3:], literal[name].palm_pose[3:])
