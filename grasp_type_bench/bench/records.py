@@ -351,4 +351,26 @@ def _static_provenance() -> dict[str, Any]:
         "git_revision": _git_revision(),
         "python_version": platform.python_version(),
         "platform": f"{sys.platform}-{platform.machine()}",
+        "blas": _blas_backends(),
     }
+
+
+def _blas_backends() -> str:
+    """The BLAS libraries loaded in this process with the kernel each chose, e.g.
+    ``"openblas 0.3.30 SkylakeX; openblas 0.3.31 SkylakeX"`` (numpy's and scipy's): the CPU's
+    SIMD level picks the kernel, and outcomes can depend on it (docs/performance.md,
+    "BLAS kernels"), so a record shows which ran.
+    Informative only: not one of the required :data:`PROVENANCE_KEYS`.
+    """
+    import numpy  # noqa: F401  (load the libraries whose kernels are reported)
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_info
+
+    found = sorted(
+        {
+            f"{info.get('internal_api')} {info.get('version')} {info.get('architecture')}"
+            for info in threadpool_info()
+            if info.get("user_api") == "blas"
+        }
+    )
+    return "; ".join(found) or "unknown"

@@ -372,8 +372,9 @@ class TypeAwarePlanner(_LearnedPlanner):
         mode: ``"feasible"`` (default): start from the feasible heuristic's first ``restarts``
             grasps, bound the palm to a trust region around each start, check each result
             against the perceived scene and pull an infeasible one back toward its start; the
-            result chosen by ``select`` wins. ``"paper"``: the paper's inference (one start, the heuristic's
-            literal grasp on the face closest to the camera; unbounded palm; no check).
+            result chosen by ``select`` wins. ``"paper"``: the paper's inference (one start,
+            the heuristic's literal grasp on the face closest to the camera; unbounded palm; no
+            check).
         restarts: Starting grasps (mode "feasible"): the feasible heuristic's first grasps of
             each type, interleaved, the requested type's first.
         trust_position: Trust-region radius of the palm position [m] (None: unbounded).

@@ -65,7 +65,8 @@ def test_ray_backend_gives_the_serial_records(tmp_path: Path) -> None:
 
 def test_a_plan_outside_the_action_space_is_the_planners_failed_trial() -> None:
     # Without its prior (an ablation) and in the paper's unbounded inference, MAP follows the
-    # linear classifier out of the workspace; the env refuses the action, and the trial records that instead of ending the run.
+    # linear classifier out of the workspace; the env refuses the action, and the trial records
+    # that instead of ending the run.
     protocol = get_protocol("smoke")
     task = make_task(
         protocol,

@@ -22,7 +22,8 @@ def test_synthetic_record_is_valid_and_deterministic() -> None:
     a, b = TrialRecord.from_dict(_record()), TrialRecord.from_dict(_record())
     assert a.comparable_dict() == b.comparable_dict()
     assert a.key == ("p", "precision", "builtin/mustard_bottle", 0, 0)
-    assert set(a.provenance) == set(PROVENANCE_KEYS)
+    assert set(a.provenance) == {*PROVENANCE_KEYS, "blas"}  # blas: informative, not required
+    assert a.provenance["blas"].startswith("openblas ")
 
 
 def test_provenance_fields() -> None:

@@ -1,0 +1,93 @@
+"""Do results depend on the CPU's BLAS kernel? Run a reduced protocol under two kernels, compare.
+
+OpenBLAS picks its kernels by CPU (SkylakeX, Haswell, ...); ``OPENBLAS_CORETYPE`` forces one.
+This runs ``grasp-type-bench bench`` twice into a scratch directory, once with the default kernel
+and once with ``--coretype``, and prints every record field that differs (the ``blas``
+provenance field, which names the kernel, and measured durations are left out), then the
+differing table files. Exit status 1 when any record differs.
+
+    .venv/bin/python tools/blas_kernels.py --protocol smoke --objects builtin/mustard_bottle
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+TABLES = ("per_object_success.csv", "per_object_lift.csv", "confusion.csv", "failures.csv")
+
+
+def _bench(out: Path, args: argparse.Namespace, coretype: str | None) -> None:
+    env = {**os.environ}
+    env.pop("OPENBLAS_CORETYPE", None)
+    if coretype:
+        env["OPENBLAS_CORETYPE"] = coretype
+    argv = ["bench", "--protocol", args.protocol, "--planners", args.planners]
+    if args.objects:
+        argv += ["--objects", args.objects]
+    argv += ["--workers", str(args.workers), "--no-progress", "--no-plots", "--out", str(out)]
+    subprocess.run([sys.executable, "-m", "grasp_type_bench.cli", *argv], env=env, check=True)
+
+
+def _records(out: Path) -> dict[Any, dict[str, Any]]:
+    from grasp_type_bench.bench.store import read_results
+
+    found = {}
+    for record in read_results(out).records:
+        data = record.comparable_dict()
+        data["provenance"].pop("blas", None)
+        found[record.key] = data
+    return found
+
+
+def _diff(a: Any, b: Any, path: str = "") -> list[str]:
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [
+            d
+            for k in sorted(set(a) | set(b), key=str)
+            for d in _diff(a.get(k), b.get(k), f"{path}.{k}")
+        ]
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        return [
+            d
+            for i, (x, y) in enumerate(zip(a, b, strict=True))
+            for d in _diff(x, y, f"{path}[{i}]")
+        ]
+    return [] if a == b else [f"{path}: {a!r} vs {b!r}"]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--protocol", default="smoke")
+    parser.add_argument("--planners", default="type-aware,type-free,heuristic")
+    parser.add_argument("--objects", default="")
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--coretype", default="Haswell")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        default, other = Path(tmp) / "default", Path(tmp) / args.coretype
+        _bench(default, args, None)
+        _bench(other, args, args.coretype)
+        a, b = _records(default), _records(other)
+        differing = 0
+        for key in sorted(a, key=str):
+            lines = _diff(a[key], b.get(key))
+            if lines:
+                differing += 1
+                outcome = (a[key]["success"], a[key]["failure_reason"])
+                other_outcome = (b[key]["success"], b[key]["failure_reason"])
+                print(f"{key}: {len(lines)} fields differ; outcome {outcome} vs {other_outcome}")
+                for line in lines[:8]:
+                    print(f"    {line}")
+        tables = [n for n in TABLES if (default / n).read_text() != (other / n).read_text()]
+        print(f"{differing} of {len(a)} records differ; tables differing: {tables or 'none'}")
+        return 1 if differing else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
