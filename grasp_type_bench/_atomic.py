@@ -15,9 +15,21 @@ import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import BinaryIO
+from typing import IO, BinaryIO
 
-__all__ = ["TMP_SUFFIX", "atomic_file", "is_temp_file", "write_bytes_atomic", "write_text_atomic"]
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no advisory locks, single writer assumed
+    fcntl = None  # type: ignore[assignment]
+
+__all__ = [
+    "TMP_SUFFIX",
+    "atomic_file",
+    "is_temp_file",
+    "lock_directory",
+    "write_bytes_atomic",
+    "write_text_atomic",
+]
 
 #: Suffix of every temporary file written here (names start with a dot as well).
 TMP_SUFFIX = ".tmp"
@@ -76,3 +88,17 @@ def is_temp_file(path: str | os.PathLike[str]) -> bool:
     which wrote ``<name>.tmp.npz``)."""
     name = Path(path).name
     return (name.startswith(".") and name.endswith(TMP_SUFFIX)) or name.endswith(".tmp.npz")
+
+
+def lock_directory(directory: Path, lock_name: str, error: Exception) -> IO[bytes]:
+    """Hold an exclusive advisory lock on ``directory / lock_name`` until the returned file is
+    closed; raise ``error`` at once when another process holds it (two writers appending to
+    one results or collection directory would store every trial twice)."""
+    lock = open(directory / lock_name, "ab")  # noqa: SIM115 - held until the caller closes it
+    if fcntl is not None:
+        try:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()
+            raise error from None
+    return lock

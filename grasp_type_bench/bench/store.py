@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from grasp_type_bench._atomic import write_bytes_atomic
+from grasp_type_bench._atomic import lock_directory, write_bytes_atomic
 from grasp_type_bench.bench.errors import (
     PlannerChangedError,
     ProtocolMismatchError,
@@ -39,11 +39,6 @@ from grasp_type_bench.bench.errors import (
 from grasp_type_bench.bench.identity import PlannerIdentity, identity_differences
 from grasp_type_bench.bench.protocol import BenchmarkProtocol, canonical_json
 from grasp_type_bench.bench.records import RECORD_SCHEMA_VERSION, TrialKey, TrialRecord
-
-try:  # POSIX advisory lock; other platforms run unlocked
-    import fcntl
-except ImportError:  # pragma: no cover - Windows
-    fcntl = None  # type: ignore[assignment]
 
 __all__ = [
     "RESULTS_FILE",
@@ -419,17 +414,14 @@ class ResultStore:
 
 
 def _acquire_lock(directory: Path) -> IO[bytes]:
-    lock = open(directory / _LOCK_FILE, "ab")  # noqa: SIM115 - held until close()
-    if fcntl is not None:
-        try:
-            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            lock.close()
-            raise StoreLockedError(
-                f"{directory} is being written by another grasp-type-bench run; "
-                "wait for it to finish or use another output directory"
-            ) from None
-    return lock
+    return lock_directory(
+        directory,
+        _LOCK_FILE,
+        StoreLockedError(
+            f"{directory} is being written by another grasp-type-bench run; "
+            "wait for it to finish or use another output directory"
+        ),
+    )
 
 
 def _check_same(found: StoreHeader, wanted: StoreHeader, path: Path) -> None:

@@ -34,6 +34,7 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+from grasp_type_bench._atomic import lock_directory
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.learning import collection_worker as worker
@@ -46,6 +47,7 @@ from grasp_type_bench.learning.collection_store import (
     stored_trials,
     write_rows,
 )
+from grasp_type_bench.learning.errors import DatasetError
 
 __all__ = [
     "COLLECTION_HEURISTIC",
@@ -65,6 +67,9 @@ __all__ = [
 #: feasible heuristic's defaults (its noisy samples are checked against the perceived scene
 #: before they run, docs/learning.md). ``{"rule": "paper"}`` gives the paper's literal sampler.
 COLLECTION_HEURISTIC: dict[str, Any] = {}
+#: Held by a running collection: a second ``collect`` into the directory is refused (two
+#: writers would store every trial twice).
+_LOCK_FILE = ".collect.lock"
 
 
 @dataclass(frozen=True)
@@ -315,11 +320,32 @@ def collect(
             of new trials so far (the CLI's progress bar).
 
     Raises:
-        DatasetError: ``out_dir`` was collected with other settings.
+        DatasetError: ``out_dir`` was collected with other settings, or another collection is
+            writing to it.
     """
     out_dir = Path(out_dir)
     manifest = config.manifest()
     check_manifest(out_dir, manifest)
+    lock = lock_directory(
+        out_dir,
+        _LOCK_FILE,
+        DatasetError(
+            f"{out_dir} is being written by another grasp-type-bench collect; wait for it to "
+            "finish or collect into another directory"
+        ),
+    )
+    try:
+        return _collect(config, out_dir, manifest, progress)
+    finally:
+        lock.close()
+
+
+def _collect(
+    config: CollectionConfig,
+    out_dir: Path,
+    manifest: dict[str, Any],
+    progress: ProgressFn | None,
+) -> CollectionSummary:
     phash = manifest["protocol_hash"]
     executed_under = worker.without_spawn_region(manifest["protocol"])
     streams = {t: _Stream(t, config, stored_trials(out_dir)) for t in config.grasp_types}

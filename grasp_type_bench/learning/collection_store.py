@@ -76,9 +76,14 @@ def check_manifest(out_dir: Path, manifest: dict[str, Any]) -> None:
 
 def stored_trials(out_dir: str | Path) -> list[dict[str, Any]]:
     """Light records (type, index, success, planned, failure reason) of every trial stored in
-    ``out_dir``."""
+    ``out_dir``.
+
+    Raises:
+        DatasetError: A trial is stored twice.
+    """
     out_dir = Path(out_dir)
     rows: list[dict[str, Any]] = []
+    seen: dict[tuple[int, int], Path] = {}
     for directory in (out_dir, out_dir / UNPLANNED_DIR):
         for path in sorted(directory.glob("shard-*.npz")):
             if is_temp_file(path):
@@ -89,6 +94,14 @@ def stored_trials(out_dir: str | Path) -> list[dict[str, Any]]:
                 index = data["extra/trial_index"]
                 reasons = data["extra/failure_reason"]
                 for j in range(len(types)):
+                    first = seen.setdefault((int(types[j]), int(index[j])), path)
+                    if first != path:
+                        raise DatasetError(
+                            f"trial {int(index[j])} of type {int(types[j])} is stored twice, in "
+                            f"{first} and {path}: a collection stores each trial once (were two "
+                            "collections written into this directory at once?); remove the "
+                            "repeated shards"
+                        )
                     rows.append(
                         {
                             "grasp_type": int(types[j]),

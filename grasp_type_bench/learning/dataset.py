@@ -295,8 +295,34 @@ def load_dataset(path: str | Path) -> GraspDataset:
         shards = sorted(p for p in path.glob("*.npz") if not is_temp_file(p))
         if not shards:
             raise DatasetError(f"no grasp dataset shards (*.npz) in directory {path}")
-        return GraspDataset.concatenate(GraspDataset.load(p) for p in shards)
+        loaded = [GraspDataset.load(p) for p in shards]
+        _refuse_repeated_trials(loaded, shards)
+        return GraspDataset.concatenate(loaded)
     return GraspDataset.load(path)
+
+
+def _refuse_repeated_trials(parts: Sequence[GraspDataset], shards: Sequence[Path]) -> None:
+    """A collection stores each (type, trial index) once; shards that repeat one (two
+    collections written into one directory at once, or copied shards) would weigh those
+    trials twice in training.
+
+    Raises:
+        DatasetError: Naming the first repeated trial and the two shards holding it.
+    """
+    seen: dict[tuple[int, int], Path] = {}
+    for part, shard in zip(parts, shards, strict=True):
+        index = part.extras.get("trial_index")
+        if index is None:
+            continue  # not a collection shard (a dataset saved by hand): nothing to match
+        for gtype, i in zip(part.planned_type.tolist(), np.asarray(index).tolist(), strict=True):
+            first = seen.setdefault((int(gtype), int(i)), shard)
+            if first != shard:
+                raise DatasetError(
+                    f"trial {i} of type {int(gtype)} is stored twice, in {first.name} and "
+                    f"{shard.name} of {shard.parent}: a collection stores each trial once (were "
+                    "two collections written into this directory at once?); remove the "
+                    "repeated shards"
+                )
 
 
 def compose_training_set(

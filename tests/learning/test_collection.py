@@ -168,6 +168,42 @@ def test_sigkill_mid_run_then_resume_loses_and_duplicates_nothing(
     assert again.new_trials == 0
 
 
+def test_a_second_collection_into_a_directory_in_use_is_refused(
+    serial_run: Path, tmp_path: Path
+) -> None:
+    # Two collections writing into one directory at once would store every trial twice.
+    import shutil
+
+    from grasp_type_bench._atomic import lock_directory
+
+    busy = tmp_path / "busy"
+    shutil.copytree(serial_run, busy)
+    held = lock_directory(busy, ".collect.lock", RuntimeError("held"))
+    try:
+        with pytest.raises(DatasetError, match="is being written by another grasp-type-bench"):
+            collect(_config(workers=1), busy)
+    finally:
+        held.close()
+    assert collect(_config(workers=1), busy).new_trials == 0  # free again: resumes, adds nothing
+
+
+def test_a_trial_stored_twice_is_refused_by_the_loader_and_the_resume(
+    serial_run: Path, tmp_path: Path
+) -> None:
+    import shutil
+
+    twice = tmp_path / "twice"
+    shutil.copytree(serial_run, twice)
+    first = sorted(twice.glob("shard-*.npz"))[0]
+    shutil.copy(first, twice / "shard-000099.npz")
+    with pytest.raises(
+        DatasetError, match=r"is stored twice, in shard-000000.npz and shard-000099"
+    ):
+        load_dataset(twice)
+    with pytest.raises(DatasetError, match="is stored twice"):
+        collect(_config(workers=1), twice)
+
+
 def test_resume_with_other_settings_is_refused(serial_run: Path) -> None:
     with pytest.raises(DatasetError, match=r"collected with other settings \(seed differ\)"):
         collect(_config(seed=8), serial_run)
