@@ -4,7 +4,10 @@ OpenBLAS picks its kernels by CPU (SkylakeX, Haswell, ...); ``OPENBLAS_CORETYPE`
 This runs ``grasp-type-bench bench`` twice into a scratch directory, once with the default kernel
 and once with ``--coretype``, and prints every record field that differs (the ``blas``
 provenance field, which names the kernel, and measured durations are left out), then the
-differing table files. Exit status 1 when any record differs.
+differing table files. The planner's intermediate values (``score`` and ``diagnostics.plan``
+but θ: perception's box, MAP objectives) may differ in the last bits; everything else (θ, the
+trial's outcome and its measurements) must not. Exit status 1 when anything
+but planner diagnostics differs.
 
     .venv/bin/python tools/blas_kernels.py --protocol smoke --objects builtin/mustard_bottle
 """
@@ -45,6 +48,16 @@ def _records(out: Path) -> dict[Any, dict[str, Any]]:
     return found
 
 
+def _planner_value(line: str) -> bool:
+    """A planner's intermediate value (its diagnostics but θ, which is the action, and its
+    score), not the action or the trial."""
+    if line.startswith(".score:"):
+        return True
+    return line.startswith(".diagnostics.plan.") and not line.startswith(
+        (".diagnostics.plan.theta[", ".diagnostics.plan.theta:")
+    )
+
+
 def _diff(a: Any, b: Any, path: str = "") -> list[str]:
     if isinstance(a, dict) and isinstance(b, dict):
         return [
@@ -74,19 +87,25 @@ def main() -> int:
         _bench(default, args, None)
         _bench(other, args, args.coretype)
         a, b = _records(default), _records(other)
-        differing = 0
+        differing = beyond_plan = 0
         for key in sorted(a, key=str):
             lines = _diff(a[key], b.get(key))
             if lines:
                 differing += 1
+                beyond_plan += any(not _planner_value(ln) for ln in lines)
                 outcome = (a[key]["success"], a[key]["failure_reason"])
                 other_outcome = (b[key]["success"], b[key]["failure_reason"])
                 print(f"{key}: {len(lines)} fields differ; outcome {outcome} vs {other_outcome}")
-                for line in lines[:8]:
+                shown = [ln for ln in lines if not _planner_value(ln)] or lines
+                for line in shown[:8]:
                     print(f"    {line}")
         tables = [n for n in TABLES if (default / n).read_text() != (other / n).read_text()]
-        print(f"{differing} of {len(a)} records differ; tables differing: {tables or 'none'}")
-        return 1 if differing else 0
+        print(
+            f"{differing} of {len(a)} records differ, {beyond_plan} beyond the planner's "
+            f"diagnostics (action, outcome, trial measurements); tables differing: "
+            f"{tables or 'none'}"
+        )
+        return 1 if beyond_plan or tables else 0
 
 
 if __name__ == "__main__":

@@ -339,7 +339,9 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
         cos, sin = np.cos(yaw), np.sin(yaw)
         place[:3, :3] = [[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]]
         place[:3, 3] = [x, y, C.TABLE_TOP_Z + 0.001]  # 1 mm drop: never start in penetration
-        return place @ rest, {**how, "xy": [x, y], "yaw": yaw}
+        pose = np.zeros((4, 4))
+        mujoco.mju_mulMatMat(pose, place, np.ascontiguousarray(rest, dtype=np.float64))
+        return pose, {**how, "xy": [x, y], "yaw": yaw}
 
     def _settle(self, scene: CompiledScene, object_pose: np.ndarray) -> str | None:
         """Place the object and let it come to rest; None when it did, else what went wrong."""

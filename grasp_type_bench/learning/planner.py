@@ -34,6 +34,7 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_MODEL_FILE",
     "INFERENCE_MODES",
+    "MAP_DECIMALS",
     "SELECT_RULES",
     "TypeAwarePlanner",
     "TypeFreePlanner",
@@ -52,6 +53,11 @@ SELECT_RULES: tuple[str, ...] = ("probability", "objective")
 #: Shares of the step from the start to the MAP result tried, in order, until one is
 #: feasible (0: the start itself, feasible by construction).
 _PULLBACK: tuple[float, ...] = (1.0, 0.5, 0.25, 0.0)
+#: MAP results are rounded to this many decimals of θ's units (0.1 mm, 0.1 mrad) before they
+#: are checked and executed. L-BFGS-B stops at slightly different points (about 1e-8) under
+#: another BLAS kernel (another CPU); on a 1e-4 grid a plan changes only when a coordinate lies
+#: within that distance of a grid boundary (docs/performance.md, "BLAS kernels").
+MAP_DECIMALS = 4
 
 #: File name of the bundled model in ``assets/models/`` (written by ``grasp-type-bench train``).
 DEFAULT_MODEL_FILE = "grasp_model.npz"
@@ -61,6 +67,28 @@ _OBS_KEYS = ("depth", "intrinsics", "camera_pose")
 def default_model_path() -> Path:
     """``assets/models/grasp_model.npz`` of the installed package (it may not exist yet)."""
     return assets_dir() / "models" / DEFAULT_MODEL_FILE
+
+
+def _on_map_grid(
+    model: Any, o: np.ndarray, result: InferenceResult, prior_weight: float
+) -> InferenceResult:
+    """``result`` with θ rounded to :data:`MAP_DECIMALS` (the preshape kept in its limits)
+    and its objective, success probability and log prior at the rounded θ."""
+    from dataclasses import replace
+
+    from grasp_type_bench.learning.inference import objective
+    from grasp_type_bench.sim.constants import PRESHAPE_PLANNING_LIMITS
+
+    theta = np.round(result.theta, MAP_DECIMALS)
+    theta[6:] = np.clip(theta[6:], PRESHAPE_PLANNING_LIMITS[:, 0], PRESHAPE_PLANNING_LIMITS[:, 1])
+    value, _ = objective(model, o, theta, prior_weight)
+    return replace(
+        result,
+        theta=theta,
+        objective=float(value),
+        success_probability=float(model.success_probability(o, theta)),
+        log_prior=float(model.log_prior(theta)),
+    )
 
 
 def _result_summary(result: InferenceResult) -> dict[str, Any]:
@@ -288,11 +316,18 @@ class _LearnedPlanner:
         best: InferenceResult | None = None
         trace = []
         for theta0 in thetas:
-            result = replace(infer_type(model, o, theta0, self.inference), grasp_type=gtype)
+            result = _on_map_grid(
+                model,
+                o,
+                replace(infer_type(model, o, theta0, self.inference), grasp_type=gtype),
+                self.inference.prior_weight,
+            )
             pulled = 0.0
             if self.mode == "feasible":
                 for share in _PULLBACK:
                     theta = result.theta_init + share * (result.theta - result.theta_init)
+                    if 0.0 < share < 1.0:  # on the MAP grid too (the start itself is a plan)
+                        theta = np.round(theta, MAP_DECIMALS)
                     palm, preshape = theta_to_world(theta, feats.frame)
                     plan = GraspPlan(grasp_type=gtype, palm_pose=palm, preshape=preshape)
                     if share == 0.0 or self._heuristic.check_plan(plan, feats).ok:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Protocol, runtime_checkable
 
+import mujoco
 import numpy as np
 
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
@@ -50,7 +51,7 @@ def _on_grid(values: np.ndarray, unit_tail: bool = False) -> np.ndarray:
     (a quaternion) are renormalised after rounding (deterministic: equal inputs, equal output)."""
     out = np.round(np.asarray(values, dtype=np.float64), PLAN_DECIMALS)
     if unit_tail:
-        out[3:] /= np.linalg.norm(out[3:])
+        out[3:] /= mujoco.mju_norm(out[3:])  # MuJoCo's norm, not BLAS: the same on every CPU
     out.setflags(write=False)
     return out
 

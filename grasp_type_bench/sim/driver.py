@@ -122,7 +122,12 @@ class FloatingDriver:
         site = data.site(C.PALM_SITE)
         palm_tf[:3, :3] = site.xmat.reshape(3, 3)
         palm_tf[:3, 3] = site.xpos
-        self._palm_to_base = np.linalg.inv(palm_tf) @ base_tf  # base pose in the palm frame
+        # the base pose in the palm frame, with MuJoCo's products (not numpy's BLAS)
+        self._palm_to_base = np.eye(4)
+        rot, offset = np.zeros((3, 3)), np.zeros(3)
+        mujoco.mju_mulMatTMat(rot, np.ascontiguousarray(palm_tf[:3, :3]), base_tf[:3, :3].copy())
+        mujoco.mju_mulMatTVec3(offset, palm_tf[:3, :3].flatten(), base_tf[:3, 3] - palm_tf[:3, 3])
+        self._palm_to_base[:3, :3], self._palm_to_base[:3, 3] = rot, offset
         self._mocap = int(model.body(C.MOCAP_BODY).mocapid[0])
         joint = model.joint("hand_free")
         self._qadr, self._dadr = int(joint.qposadr[0]), int(joint.dofadr[0])
@@ -134,7 +139,12 @@ class FloatingDriver:
     ) -> list[np.ndarray] | None:
         # One hand pose per palm pose: there is no other configuration to choose.
         del accept
-        return [matrix_to_pose(pose_to_matrix(p) @ self._palm_to_base) for p in palm_poses]
+        out = []
+        for p in palm_poses:
+            hand = np.zeros((4, 4))
+            mujoco.mju_mulMatMat(hand, pose_to_matrix(p), self._palm_to_base)
+            out.append(matrix_to_pose(hand))
+        return out
 
     def teleport(self, data: mujoco.MjData, target: np.ndarray) -> None:
         data.qpos[self._qadr : self._qadr + 7] = target

@@ -183,8 +183,13 @@ class GraspExecutor:
 
     def object_in_palm(self, data: mujoco.MjData) -> np.ndarray:
         """(3,) the object's origin in the palm frame (site ``hand/palm_grasp``) [m]."""
-        rot = data.site_xmat[self._palm_site].reshape(3, 3)
-        return np.asarray(rot.T @ (data.xpos[self._object] - data.site_xpos[self._palm_site]))
+        out = np.zeros(3)
+        mujoco.mju_mulMatTVec3(
+            out,
+            data.site_xmat[self._palm_site],
+            data.xpos[self._object] - data.site_xpos[self._palm_site],
+        )
+        return out
 
     def _follow(
         self,

@@ -1,5 +1,16 @@
-"""Arm inverse kinematics for the palm frame, with dm_control's maintained damped-least-squares
-solver (``dm_control.utils.inverse_kinematics.qpos_from_site_pose``).
+"""Arm inverse kinematics for the palm frame: damped least squares, as dm_control's
+``qpos_from_site_pose`` (the same steps, damping, step cap and stopping rules), computed with
+MuJoCo's own linear algebra (``mju_mulMatMatT``, ``mju_cholFactor``/``mju_cholSolve``,
+``mju_norm``) instead of numpy's.
+
+Why not dm_control's function itself: it solves each step with ``numpy.linalg`` (LAPACK), whose
+result depends on the BLAS kernel the CPU selects (OpenBLAS picks SkylakeX, Haswell, ... at
+load time). The 7-DoF arm is redundant, so a 1e-16 difference in one step moves the converged
+solution along the null space: on 100 random palm targets every solution differed between the
+default and ``OPENBLAS_CORETYPE=Haswell``, the 64 reachable ones by up to 1.5e-2 rad, and trial
+outcomes with them. MuJoCo's routines are plain C, the same on every CPU that runs the wheel.
+Each step solves the 6x6 system (J Jᵀ + λI) y = e and moves q by Jᵀ y, the same update as
+dm_control's (Jᵀ J + λI)⁻¹ Jᵀ e, and with λ = 0 the minimum-norm step its ``lstsq`` gives.
 
 The solver has no joint limits, so solutions are checked against the LBR4 limits, and each solve is
 seeded (the previous waypoint's solution, so the arm never flips branch between waypoints; then the
@@ -14,30 +25,26 @@ kinematics do not depend on the collision pipeline.
 from __future__ import annotations
 
 import copy
-import logging
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from dm_control import mujoco as dm_mujoco
-from dm_control.utils import inverse_kinematics as dm_ik
 
 from grasp_type_bench.sim import constants as C
 
 __all__ = ["ArmIK", "IKSolution"]
 
 
-class _NoConvergenceFilter(logging.Filter):
-    """Drops dm_control's per-solve "Failed to converge" warnings: an unconverged seed is an
-    expected event here (the next seed is tried, and failure is reported as ``unreachable``)."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        return "Failed to converge" not in record.getMessage()
-
-
-logging.getLogger("absl").addFilter(_NoConvergenceFilter())
+#: Damped-least-squares settings: dm_control's ``qpos_from_site_pose`` defaults (its damping is
+#: applied while the error norm exceeds the threshold; each step's norm is capped; the solve
+#: stops when the error shrinks too little per step).
+_REG_THRESHOLD = 0.1
+_REG_STRENGTH = 3e-2
+_MAX_UPDATE_NORM = 2.0
+_PROGRESS_THRESH = 20.0
+_TOL = 1e-10
 
 #: IK solutions kept per solver (a trial solves 11 waypoints, more with restarts).
 _CACHE_SIZE = 512
@@ -84,8 +91,11 @@ class ArmIK:
         kinematic.opt.disableflags |= int(
             mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
         )
-        self._physics = dm_mujoco.Physics.from_model(dm_mujoco.wrapper.MjModel(kinematic))
+        self._model = kinematic
+        self._data = mujoco.MjData(kinematic)
         self._qadr = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
+        self._dofs = np.array([model.joint(j).dofadr[0] for j in C.ARM_JOINTS])
+        self._site = model.site(C.PALM_SITE).id
         self._limits = C.arm_joint_limits()
         self._pos_tol, self._rot_tol, self._max_steps = pos_tol, rot_tol, max_steps
         # bounded, least recently used first out: a long collection would otherwise keep every
@@ -102,24 +112,69 @@ class ArmIK:
         shoulder = data.body(f"{C.ARM_PREFIX}link2").xpos.copy()
         wrist = data.body(f"{C.ARM_PREFIX}link6").xpos
         site = data.site(C.PALM_SITE)
-        return shoulder, site.xmat.reshape(3, 3).T @ (wrist - site.xpos)
+        in_palm = np.zeros(3)
+        mujoco.mju_mulMatTVec3(in_palm, site.xmat, wrist - site.xpos)
+        return shoulder, in_palm
 
     def out_of_reach(self, pos: np.ndarray, quat: np.ndarray) -> bool:
         """Whether no arm configuration can put the palm site at ``pos`` [m] with ``quat``: its
         wrist point would lie farther from the shoulder than the stretched arm (a necessary
         condition of reachability, exact up to the solver's position tolerance)."""
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, np.asarray(quat, dtype=np.float64) / np.linalg.norm(quat))
-        wrist = np.asarray(pos, dtype=np.float64) + rot.reshape(3, 3) @ self._wrist_in_palm
-        return bool(np.linalg.norm(wrist - self._shoulder) > ARM_REACH + self._pos_tol + 1e-3)
+        unit = np.array(quat, dtype=np.float64)
+        mujoco.mju_normalize4(unit)
+        offset = np.zeros(3)
+        mujoco.mju_rotVecQuat(offset, self._wrist_in_palm, unit)
+        wrist = np.asarray(pos, dtype=np.float64) + offset
+        return bool(mujoco.mju_norm3(wrist - self._shoulder) > ARM_REACH + self._pos_tol + 1e-3)
 
     def _errors(self, pos: np.ndarray, quat: np.ndarray) -> tuple[float, float]:
-        site = self._physics.data.ptr.site(C.PALM_SITE)
-        perr = float(np.linalg.norm(site.xpos - pos))
+        site = self._data.site(self._site)
+        perr = float(mujoco.mju_norm3(site.xpos - pos))
         cur = np.zeros(4)
         mujoco.mju_mat2Quat(cur, site.xmat)
-        rerr = float(2.0 * np.arccos(min(1.0, abs(float(np.dot(cur, quat))))))
+        rerr = float(2.0 * np.arccos(min(1.0, abs(float(mujoco.mju_dot(cur, quat))))))
         return perr, rerr
+
+    def _dls(self, pos: np.ndarray, quat: np.ndarray) -> bool:
+        """Damped least squares from the current ``qpos`` of the solver's data to the palm
+        target (in place); True when the error norm fell below the tolerance."""
+        model, data, dofs = self._model, self._data, self._dofs
+        jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+        jac = np.zeros((6, len(dofs)))
+        err, site_quat, neg, err_quat = np.zeros(6), np.zeros(4), np.zeros(4), np.zeros(4)
+        jjt, y, step = np.zeros((6, 6)), np.zeros(6), np.zeros(len(dofs))
+        update = np.zeros(model.nv)
+        site = data.site(self._site)
+        mujoco.mj_fwdPosition(model, data)
+        for _ in range(self._max_steps):
+            err[:3] = pos - site.xpos
+            mujoco.mju_mat2Quat(site_quat, site.xmat)
+            mujoco.mju_negQuat(neg, site_quat)
+            mujoco.mju_mulQuat(err_quat, quat, neg)
+            mujoco.mju_quat2Vel(err[3:], err_quat, 1.0)
+            err_norm = mujoco.mju_norm3(err[:3]) + mujoco.mju_norm3(err[3:])
+            if err_norm < _TOL:
+                return True
+            mujoco.mj_jacSite(model, data, jacp, jacr, self._site)
+            jac[:3], jac[3:] = jacp[:, dofs], jacr[:, dofs]
+            mujoco.mju_mulMatMatT(jjt, jac, jac)
+            if err_norm > _REG_THRESHOLD:
+                jjt[np.diag_indices(6)] += _REG_STRENGTH
+            if mujoco.mju_cholFactor(jjt, 1e-12) < 6:  # singular (no damping): minimal damping
+                mujoco.mju_mulMatMatT(jjt, jac, jac)
+                jjt[np.diag_indices(6)] += 1e-9
+                mujoco.mju_cholFactor(jjt, 0.0)
+            mujoco.mju_cholSolve(y, jjt, err)
+            mujoco.mju_mulMatTVec(step, jac, y)
+            update_norm = mujoco.mju_norm(step)
+            if update_norm == 0.0 or err_norm / update_norm > _PROGRESS_THRESH:
+                return False
+            if update_norm > _MAX_UPDATE_NORM:
+                mujoco.mju_scl(step, step, _MAX_UPDATE_NORM / update_norm)
+            update[dofs] = step
+            mujoco.mj_integratePos(model, data.qpos, update, 1.0)
+            mujoco.mj_fwdPosition(model, data)
+        return False
 
     def solve(
         self,
@@ -134,7 +189,8 @@ class ArmIK:
         """
         target_pos = np.asarray(pos, dtype=np.float64)
         target_quat = np.asarray(quat, dtype=np.float64)
-        target_quat = target_quat / np.linalg.norm(target_quat)
+        target_quat = target_quat.copy()
+        mujoco.mju_normalize4(target_quat)
         key = (
             np.concatenate([target_pos, target_quat]).tobytes(),
             np.asarray(seeds, dtype=np.float64).tobytes(),
@@ -157,26 +213,17 @@ class ArmIK:
         return best
 
     def _solve_from(self, pos: np.ndarray, quat: np.ndarray, seed: np.ndarray) -> IKSolution:
-        data = self._physics.data.ptr
+        data = self._data
         data.qpos[:] = 0.0
         data.qpos[self._qadr] = seed
-        result = dm_ik.qpos_from_site_pose(
-            self._physics,
-            C.PALM_SITE,
-            target_pos=pos,
-            target_quat=quat,
-            joint_names=list(C.ARM_JOINTS),
-            tol=1e-10,
-            max_steps=self._max_steps,
-            inplace=True,
-        )
+        converged = self._dls(pos, quat)
         qpos = np.array(data.qpos[self._qadr])
         # wrap revolute angles into (-pi, pi] before the limit check (DLS may wind up)
         qpos = (qpos + np.pi) % (2 * np.pi) - np.pi
         data.qpos[self._qadr] = qpos
-        mujoco.mj_kinematics(self._physics.model.ptr, data)
+        mujoco.mj_kinematics(self._model, data)
         perr, rerr = self._errors(pos, quat)
         within = bool(np.all(qpos >= self._limits[:, 0]) and np.all(qpos <= self._limits[:, 1]))
-        ok = bool(result.success or (perr < self._pos_tol and rerr < self._rot_tol))
+        ok = bool(converged or (perr < self._pos_tol and rerr < self._rot_tol))
         ok = ok and within and perr < self._pos_tol and rerr < self._rot_tol
         return IKSolution(qpos=qpos, success=ok, position_error=perr, rotation_error=rerr)

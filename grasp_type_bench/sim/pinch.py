@@ -61,8 +61,14 @@ def fingertips_in_palm(preshape: np.ndarray) -> dict[str, np.ndarray]:
         data.qpos[model.joint(C.HAND_JOINTS[j]).qposadr[0]] = value
     mujoco.mj_kinematics(model, data)
     site = data.site(C.PALM_SITE)
-    rot, origin = site.xmat.reshape(3, 3), site.xpos
-    return {f: rot.T @ (data.site(f"{C.HAND_PREFIX}{f}_tip").xpos - origin) for f in C.FINGERS}
+    origin = site.xpos
+    out = {}
+    for f in C.FINGERS:
+        out[f] = np.zeros(3)
+        mujoco.mju_mulMatTVec3(
+            out[f], site.xmat, data.site(f"{C.HAND_PREFIX}{f}_tip").xpos - origin
+        )
+    return out
 
 
 def pinch_point_in_palm(
@@ -152,7 +158,15 @@ class PinchCloser:
         mujoco.mj_jacSite(self._model, data, self._jac, None, self._site[k])
         jac = self._jac[:, self._dof[k]]
         err = goal - data.site_xpos[self._site[k]]
-        step = np.linalg.solve(jac.T @ jac + _DLS_DAMPING**2 * np.eye(jac.shape[1]), jac.T @ err)
+        # (JᵀJ + d²I) step = Jᵀ err with MuJoCo's linear algebra (not numpy's BLAS/LAPACK,
+        # whose result depends on the CPU's kernel; docs/performance.md, "BLAS kernels")
+        n = jac.shape[1]
+        normal, rhs, step = np.zeros((n, n)), np.zeros(n), np.zeros(n)
+        mujoco.mju_mulMatTMat(normal, jac, jac)
+        normal[np.diag_indices(n)] += _DLS_DAMPING**2
+        mujoco.mju_mulMatTVec(rhs, jac, err)
+        mujoco.mju_cholFactor(normal, 0.0)
+        mujoco.mju_cholSolve(step, normal, rhs)
         q = data.qpos[self._q[k]]
         lead = self._config.max_lead if lead is None else lead
         step = np.clip(step, -lead, lead)
@@ -170,7 +184,7 @@ class PinchCloser:
             if self._stopped[k]:
                 continue
             # progress of the tip along its closing line, and the target ahead of it
-            along = float((tips[k] - self._start[k]) @ self._dir[k])
+            along = float(mujoco.mju_dot3(tips[k] - self._start[k], self._dir[k]))
             self._travel[k] = min(
                 self._travel[k] + cfg.pinch_speed * self._dt, along + cfg.pinch_lead, done_len[k]
             )

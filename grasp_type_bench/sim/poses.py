@@ -39,12 +39,15 @@ def slerp(q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
     gives the same quaternion but cost 147 us per call against 3.6 us here (measured with
     ``timeit``, 2000 calls).
     """
-    dot = float(np.dot(q0, q1))
+    # MuJoCo's dot product and normalisation, not numpy's (BLAS: another CPU's kernel would
+    # round differently, and the arm's IK amplifies any difference; docs/performance.md)
+    dot = float(mujoco.mju_dot(q0, q1))
     if dot < 0.0:
         q1, dot = -q1, -dot
     if dot > 0.9995:
-        out = q0 + t * (q1 - q0)
-        return np.asarray(out / np.linalg.norm(out))
+        out = np.array(q0 + t * (q1 - q0), dtype=np.float64)
+        mujoco.mju_normalize4(out)
+        return out
     theta = np.arccos(dot)
     out = (np.sin((1 - t) * theta) * q0 + np.sin(t * theta) * q1) / np.sin(theta)
     return np.asarray(out)
