@@ -4,9 +4,10 @@ OpenBLAS picks its kernels by CPU (SkylakeX, Haswell, ...); ``OPENBLAS_CORETYPE`
 This runs ``grasp-type-bench bench`` twice into a scratch directory, once with the default kernel
 and once with ``--coretype``, and prints every record field that differs (the ``blas``
 provenance field, which names the kernel, and measured durations are left out), then the
-differing table files. The planner's intermediate values (``score`` and ``diagnostics.plan``
-but θ: perception's box, MAP objectives) may differ in the last bits; everything else (θ, the
-trial's outcome and its measurements) must not. Exit status 1 when anything
+differing table files. The planner's own values (``score`` and ``diagnostics.plan``:
+perception's box, MAP objectives, θ before its conversion to a plan) may differ in the last
+bits; everything else (the executed action ``diagnostics.action``, the trial's outcome and its
+measurements) must not. Exit status 1 when anything
 but planner diagnostics differs.
 
     .venv/bin/python tools/blas_kernels.py --protocol smoke --objects builtin/mustard_bottle
@@ -49,13 +50,9 @@ def _records(out: Path) -> dict[Any, dict[str, Any]]:
 
 
 def _planner_value(line: str) -> bool:
-    """A planner's intermediate value (its diagnostics but θ, which is the action, and its
-    score), not the action or the trial."""
-    if line.startswith(".score:"):
-        return True
-    return line.startswith(".diagnostics.plan.") and not line.startswith(
-        (".diagnostics.plan.theta[", ".diagnostics.plan.theta:")
-    )
+    """A planner's own value (its score and diagnostics), not the executed action
+    (``diagnostics.action``) or the trial."""
+    return line.startswith((".score:", ".diagnostics.plan."))
 
 
 def _diff(a: Any, b: Any, path: str = "") -> list[str]:

@@ -298,6 +298,11 @@ def run_trial_in(env: gym.Env | None, task: Mapping[str, Any]) -> dict[str, Any]
             outcome_fields(info, requested),
             diagnostics={
                 "plan": dict(plan.diagnostics),
+                # what the env executed: the plan's palm pose and preshape (on their 1e-7 grid)
+                "action": {
+                    "palm_pose": plan.palm_pose.tolist(),
+                    "preshape": plan.preshape.tolist(),
+                },
                 "trial": {k: info[k] for k in ("contacts", "object_rise", "steps", "detail")},
             },
         )

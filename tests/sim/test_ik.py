@@ -1,4 +1,5 @@
-"""Arm IK (dm_control's solver on a contact-free copy) and the driver's choice of configuration."""
+"""Arm IK (dm_control's damped least squares on MuJoCo's linear algebra, on a contact-free copy)
+and the driver's choice of configuration."""
 
 from __future__ import annotations
 
@@ -34,13 +35,16 @@ def _palm_at(model: mujoco.MjModel, arm_q: np.ndarray) -> np.ndarray:
     return data.site(C.PALM_SITE).xpos.copy()
 
 
-def test_solutions_are_bit_identical_to_the_solver_on_the_full_model(
-    model: mujoco.MjModel,
+@pytest.mark.parametrize("waypoint", range(6))
+def test_solutions_match_dm_controls_solver_on_the_full_model(
+    model: mujoco.MjModel, waypoint: int
 ) -> None:
-    # The solver's copy has contacts off (its mj_fwdPosition then skips collisions); the
-    # kinematics, and so every iterate, are those of the full scene.
+    # The same algorithm as dm_control's qpos_from_site_pose (steps, damping, stopping rules),
+    # computed with MuJoCo's linear algebra instead of numpy's: the same solution up to
+    # round-off. The solver's copy has contacts off (its mj_fwdPosition then skips collisions);
+    # the kinematics are those of the full scene.
     flags = model.opt.disableflags
-    target = _palm_path()[0]
+    target = _palm_path()[waypoint]
     ours = ArmIK(model)._solve_from(target[:3], target[3:7], np.asarray(C.ARM_HOME_QPOS))
     assert model.opt.disableflags == flags  # the caller's model is untouched
     physics = dm_mujoco.Physics.from_model(dm_mujoco.wrapper.MjModel(model))
@@ -59,7 +63,8 @@ def test_solutions_are_bit_identical_to_the_solver_on_the_full_model(
     )
     reference = (np.array(physics.data.qpos[qadr]) + np.pi) % (2 * np.pi) - np.pi
     assert ours.success
-    np.testing.assert_array_equal(ours.qpos, reference)
+    np.testing.assert_allclose(ours.qpos, reference, rtol=0, atol=1e-9)
+    assert ours.position_error < 1e-6 and ours.rotation_error < 1e-6
 
 
 def test_repeated_targets_hit_the_bounded_cache(
