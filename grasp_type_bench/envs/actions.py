@@ -22,11 +22,11 @@ caller's arrays are never modified.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import mujoco
 import numpy as np
 from gymnasium import spaces
 
@@ -143,7 +143,8 @@ def _unit_quaternion(quat: np.ndarray) -> np.ndarray:
     # Dividing by the largest magnitude first keeps every square in [0, 1], so components up to
     # float64's maximum (and down to its smallest subnormal) normalise exactly.
     scaled = quat / scale
-    norm = float(mujoco.mju_norm(scaled))  # MuJoCo's, not BLAS: the same on every CPU
+    # an exactly rounded sum (math.fsum), not numpy's BLAS norm: the same on every CPU
+    norm = math.sqrt(math.fsum(float(v) * float(v) for v in scaled))
     if scale * norm < _MIN_QUATERNION_NORM:
         raise InvalidActionError(
             f"action['palm_pose'] quaternion {quat.tolist()} has zero norm "

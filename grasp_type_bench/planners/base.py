@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Protocol, runtime_checkable
 
-import mujoco
 import numpy as np
 
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
@@ -51,7 +50,8 @@ def _on_grid(values: np.ndarray, unit_tail: bool = False) -> np.ndarray:
     (a quaternion) are renormalised after rounding (deterministic: equal inputs, equal output)."""
     out = np.round(np.asarray(values, dtype=np.float64), PLAN_DECIMALS)
     if unit_tail:
-        out[3:] /= mujoco.mju_norm(out[3:])  # MuJoCo's norm, not BLAS: the same on every CPU
+        # an exactly rounded sum (math.fsum), not numpy's BLAS norm: the same on every CPU
+        out[3:] /= math.sqrt(math.fsum(float(v) * float(v) for v in out[3:]))
     out.setflags(write=False)
     return out
 

@@ -16,7 +16,7 @@ from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.learning.errors import ModelNotFoundError, ProtocolMismatchError
 from grasp_type_bench.learning.inference import infer_grasp
 from grasp_type_bench.learning.models import GraspModelConfig
-from grasp_type_bench.learning.planner import default_model_path
+from grasp_type_bench.learning.planner import MAP_DECIMALS, default_model_path
 from grasp_type_bench.learning.serialization import load_models, save_models
 from grasp_type_bench.learning.training import train_models
 from grasp_type_bench.perception import theta_from_world
@@ -43,6 +43,12 @@ def model_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     }
 
 
+def _on_map_grid(theta: np.ndarray) -> np.ndarray:
+    out = np.round(theta, MAP_DECIMALS)
+    out[6:] = np.clip(out[6:], PRESHAPE_PLANNING_LIMITS[:, 0], PRESHAPE_PLANNING_LIMITS[:, 1])
+    return out
+
+
 def _inits(observation, types):
     heuristic = HeuristicPlanner(rule="paper", plan_noise=False)
     feats = heuristic.features(observation)
@@ -64,13 +70,16 @@ def test_type_aware_plan_is_map_over_types(observation, model_files) -> None:
     o = models.pca.transform(feats.grid)
     expected = infer_grasp(models.type_models, o, inits)
     assert plan.grasp_type is expected.grasp_type
-    assert plan.score == pytest.approx(expected.best.success_probability, abs=1e-12)
+    # the planner puts MAP's θ on its 1e-4 grid (MAP_DECIMALS), the preshape kept in its limits
+    on_grid = _on_map_grid(expected.best.theta)
+    model = models.type_models[expected.grasp_type]
+    assert plan.score == pytest.approx(model.success_probability(o, on_grid), abs=1e-12)
     d = plan.diagnostics
     assert d["n_iterations"] == expected.best.n_iterations and d["requested_type"] is None
     assert set(d["per_type"]) == {"precision", "power"}
     chosen = min(d["per_type"], key=lambda k: d["per_type"][k]["objective"])
     assert chosen == plan.grasp_type.label
-    np.testing.assert_allclose(d["theta"], expected.best.theta, atol=1e-12)
+    np.testing.assert_allclose(d["theta"], on_grid, atol=1e-12)
     # The world plan is the optimised theta expressed in the world frame (on the 1e-7 plan grid).
     np.testing.assert_allclose(
         theta_from_world(plan.palm_pose, plan.preshape, feats.frame), d["theta"], atol=1e-6
@@ -106,7 +115,9 @@ def test_type_free_plans_one_theta_for_both_types(observation, model_files) -> N
     expected = infer_grasp(
         {GraspType.PRECISION: models.type_free}, models.pca.transform(feats.grid), inits
     )
-    np.testing.assert_allclose(p.diagnostics["theta"], expected.best.theta, atol=1e-12)
+    np.testing.assert_allclose(
+        p.diagnostics["theta"], _on_map_grid(expected.best.theta), atol=1e-12
+    )
 
 
 @pytest.mark.parametrize("select", ["probability", "objective"])
