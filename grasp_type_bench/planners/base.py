@@ -50,7 +50,8 @@ def _on_grid(values: np.ndarray, unit_tail: bool = False) -> np.ndarray:
     (a quaternion) are renormalised after rounding (deterministic: equal inputs, equal output)."""
     out = np.round(np.asarray(values, dtype=np.float64), PLAN_DECIMALS)
     if unit_tail:
-        out[3:] /= np.linalg.norm(out[3:])
+        # an exactly rounded sum (math.fsum), not numpy's BLAS norm: the same on every CPU
+        out[3:] /= math.sqrt(math.fsum(float(v) * float(v) for v in out[3:]))
     out.setflags(write=False)
     return out
 
