@@ -13,8 +13,9 @@ cache). Reported per run:
   as the calling thread's CPU time, and the CPU time's share of the total CPU time of the run
   (parent and workers, start-up included): the issue's "CPU in physics" (CPU over CPU, so other
   jobs on the machine do not inflate it, as they do the wall time inside ``mj_step``), and the
-  CPU time in the learned planners' MAP inference (``infer_grasp``) and in the arm's IK
-  (``ArmIK.solve``, which calls no ``mj_step``), the two other large shares;
+  CPU time in the learned planners' MAP inference (``infer_type``; ``infer_grasp`` in older
+  checkouts) and in the arm's IK (``ArmIK.solve``, which calls no ``mj_step``), the two other
+  large shares;
 * depth renders, perception runs and scene compiles (over all workers);
 * the speed-up of each worker count over the first one.
 
@@ -102,10 +103,14 @@ def _patch() -> None:
         return build(*args, **kwargs)
 
     scene_cache.build_model = counted_build  # type: ignore[assignment]
-    # the learned planners import infer_grasp at call time (older checkouts: at module level)
+    # MAP inference: older checkouts' planners call infer_grasp (imported at module level);
+    # the current ones run MAP per start through learning.inference.infer_type (imported at
+    # call time), which infer_grasp calls too: one of the two is timed, never both
     planner_module = importlib.import_module("grasp_type_bench.learning.planner")
-    where = "learning.planner" if hasattr(planner_module, "infer_grasp") else "learning.inference"
-    _time_cpu(f"grasp_type_bench.{where}", "infer_grasp", "map_cpu_s")
+    if hasattr(planner_module, "infer_grasp"):
+        _time_cpu("grasp_type_bench.learning.planner", "infer_grasp", "map_cpu_s")
+    else:
+        _time_cpu("grasp_type_bench.learning.inference", "infer_type", "map_cpu_s")
     _time_cpu("grasp_type_bench.sim.ik", "ArmIK.solve", "ik_cpu_s")
     _PATCHED = True
 
