@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from grasp_type_bench._atomic import atomic_file, is_temp_file, write_text_atomic
-from grasp_type_bench.learning.dataset import GraspDataset
+from grasp_type_bench.learning.dataset import GraspDataset, note_trials
 from grasp_type_bench.learning.errors import DatasetError
 
 __all__ = [
@@ -93,15 +93,8 @@ def stored_trials(out_dir: str | Path) -> list[dict[str, Any]]:
                 types = data["planned_type"]
                 index = data["extra/trial_index"]
                 reasons = data["extra/failure_reason"]
+                note_trials(seen, types, index, path)
                 for j in range(len(types)):
-                    first = seen.setdefault((int(types[j]), int(index[j])), path)
-                    if first != path:
-                        raise DatasetError(
-                            f"trial {int(index[j])} of type {int(types[j])} is stored twice, in "
-                            f"{first} and {path}: a collection stores each trial once (were two "
-                            "collections written into this directory at once?); remove the "
-                            "repeated shards"
-                        )
                     rows.append(
                         {
                             "grasp_type": int(types[j]),

@@ -314,15 +314,28 @@ def _refuse_repeated_trials(parts: Sequence[GraspDataset], shards: Sequence[Path
         index = part.extras.get("trial_index")
         if index is None:
             continue  # not a collection shard (a dataset saved by hand): nothing to match
-        for gtype, i in zip(part.planned_type.tolist(), np.asarray(index).tolist(), strict=True):
-            first = seen.setdefault((int(gtype), int(i)), shard)
-            if first != shard:
-                raise DatasetError(
-                    f"trial {i} of type {int(gtype)} is stored twice, in {first.name} and "
-                    f"{shard.name} of {shard.parent}: a collection stores each trial once (were "
-                    "two collections written into this directory at once?); remove the "
-                    "repeated shards"
-                )
+        note_trials(seen, part.planned_type, index, shard)
+
+
+def note_trials(seen: dict[tuple[int, int], Path], types: Any, indices: Any, shard: Path) -> None:
+    """Add the (type, trial index) pairs of ``shard`` to ``seen`` (pair -> first shard).
+
+    Raises:
+        DatasetError: A pair is already stored in another shard, naming both.
+    """
+    for gtype, i in zip(np.asarray(types).tolist(), np.asarray(indices).tolist(), strict=True):
+        first = seen.setdefault((int(gtype), int(i)), shard)
+        if first != shard:
+            where = (
+                f"{first.name} and {shard.name} of {shard.parent}"
+                if first.parent == shard.parent
+                else f"{first} and {shard}"
+            )
+            raise DatasetError(
+                f"trial {int(i)} of type {int(gtype)} is stored twice, in {where}: a collection "
+                "stores each trial once (were two collections written into this directory at "
+                "once?); remove the repeated shards"
+            )
 
 
 def compose_training_set(

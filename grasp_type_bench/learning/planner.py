@@ -69,18 +69,25 @@ def default_model_path() -> Path:
     return assets_dir() / "models" / DEFAULT_MODEL_FILE
 
 
-def _on_map_grid(
-    model: Any, o: np.ndarray, result: InferenceResult, prior_weight: float
+def _map_grid(theta: np.ndarray) -> np.ndarray:
+    """θ rounded to :data:`MAP_DECIMALS`, the preshape kept in its limits (a limit need not lie
+    on the grid)."""
+    from grasp_type_bench.sim.constants import PRESHAPE_PLANNING_LIMITS
+
+    out = np.round(theta, MAP_DECIMALS)
+    out[6:] = np.clip(out[6:], PRESHAPE_PLANNING_LIMITS[:, 0], PRESHAPE_PLANNING_LIMITS[:, 1])
+    return out
+
+
+def _evaluated_at(
+    model: Any, o: np.ndarray, result: InferenceResult, theta: np.ndarray, prior_weight: float
 ) -> InferenceResult:
-    """``result`` with θ rounded to :data:`MAP_DECIMALS` (the preshape kept in its limits)
-    and its objective, success probability and log prior at the rounded θ."""
+    """``result`` moved to ``theta``, with its objective, success probability and log prior
+    there."""
     from dataclasses import replace
 
     from grasp_type_bench.learning.inference import objective
-    from grasp_type_bench.sim.constants import PRESHAPE_PLANNING_LIMITS
 
-    theta = np.round(result.theta, MAP_DECIMALS)
-    theta[6:] = np.clip(theta[6:], PRESHAPE_PLANNING_LIMITS[:, 0], PRESHAPE_PLANNING_LIMITS[:, 1])
     value, _ = objective(model, o, theta, prior_weight)
     return replace(
         result,
@@ -310,37 +317,27 @@ class _LearnedPlanner:
         """
         from dataclasses import replace
 
-        from grasp_type_bench.learning.inference import infer_type, objective
+        from grasp_type_bench.learning.inference import infer_type
         from grasp_type_bench.perception import theta_to_world
 
         best: InferenceResult | None = None
         trace = []
         for theta0 in thetas:
-            result = _on_map_grid(
-                model,
-                o,
-                replace(infer_type(model, o, theta0, self.inference), grasp_type=gtype),
-                self.inference.prior_weight,
-            )
+            lam = self.inference.prior_weight
+            result = replace(infer_type(model, o, theta0, self.inference), grasp_type=gtype)
+            result = _evaluated_at(model, o, result, _map_grid(result.theta), lam)
             pulled = 0.0
             if self.mode == "feasible":
                 for share in _PULLBACK:
                     theta = result.theta_init + share * (result.theta - result.theta_init)
                     if 0.0 < share < 1.0:  # on the MAP grid too (the start itself is a plan)
-                        theta = np.round(theta, MAP_DECIMALS)
+                        theta = _map_grid(theta)
                     palm, preshape = theta_to_world(theta, feats.frame)
                     plan = GraspPlan(grasp_type=gtype, palm_pose=palm, preshape=preshape)
                     if share == 0.0 or self._heuristic.check_plan(plan, feats).ok:
                         break
                 if share < 1.0:
-                    value, _ = objective(model, o, theta, self.inference.prior_weight)
-                    result = replace(
-                        result,
-                        theta=theta,
-                        objective=float(value),
-                        success_probability=float(model.success_probability(o, theta)),
-                        log_prior=float(model.log_prior(theta)),
-                    )
+                    result = _evaluated_at(model, o, result, theta, lam)
                 pulled = 1.0 - share
             trace.append(
                 {
