@@ -432,6 +432,17 @@ MUTANTS: tuple[Mutant, ...] = (
         (APPROACH,),
         "unreachable plans pass",
     ),
+    Mutant(
+        "F4",
+        "sim/feasibility.py",
+        "        if d_obj < self.object_clearance:\n            return False",
+        "        if False:\n            return False",
+        (
+            "tests/planners/test_heuristic_feasible.py::"
+            "test_the_quick_clearance_answer_agrees_with_the_distances",
+        ),
+        "the quick clearance answer ignores the object",
+    ),
 )
 
 

@@ -29,7 +29,7 @@ from grasp_type_bench.planners.faces import (
 )
 from grasp_type_bench.planners.heuristic_config import HeuristicConfig, preshape_sampling_ranges
 from grasp_type_bench.planners.registry import register_planner
-from grasp_type_bench.sim.poses import quat_to_matrix
+from grasp_type_bench.sim.poses import matrix_to_quat, quat_to_matrix, rotvec_to_matrix
 
 if TYPE_CHECKING:
     # perception (and scipy) load when a planner is built, not when the registry lists it
@@ -268,8 +268,8 @@ class HeuristicPlanner:
             if self.config.rule == "paper":
                 plans.append(plan)
                 continue
-            plan = self._clear(plan, box)
-            if self._check(plan, box).ok:
+            plan, cleared = self._clear(plan, box)
+            if cleared and self._check(plan, box).ok:
                 plans.append(plan)
             elif tries >= n * self.config.max_checks:
                 break  # the caller gets fewer plans: this view has (almost) no feasible grasp
@@ -291,7 +291,8 @@ class HeuristicPlanner:
             self._checker = None
             self._execution = dict(execution)
 
-    def _check(self, plan: GraspPlan, box: OrientedBox, hand_only: bool = False) -> Any:
+    def _scene_checker(self) -> Any:
+        """The perceived-scene checker of the bound env (built on first use)."""
         if self._checker is None:
             from grasp_type_bench.planners.scene_check import PerceivedSceneChecker
 
@@ -303,23 +304,39 @@ class HeuristicPlanner:
                 object_clearance=self.config.object_clearance,
                 table_clearance=self.config.palm_table_clearance,
             )
-        return self._checker.check(plan.palm_pose, plan.preshape, box, hand_only)
+        return self._checker
 
-    def _clear(self, plan: GraspPlan, box: OrientedBox) -> GraspPlan:
+    def _check(
+        self, plan: GraspPlan, box: OrientedBox, hand_only: bool = False, skip_hand: bool = False
+    ) -> Any:
+        return self._scene_checker().check(
+            plan.palm_pose, plan.preshape, box, hand_only=hand_only, skip_hand=skip_hand
+        )
+
+    def _clear(self, plan: GraspPlan, box: OrientedBox) -> tuple[GraspPlan, bool]:
         """The plan moved back along its approach axis by the smallest of
         ``STANDOFF_STEPS`` with which the hand in its preshape clears the box and the table at
-        the grasp pose (the standoff the hand's own geometry needs); the plan itself when none
-        does."""
-        self._check(plan, box, hand_only=True)  # builds the checker
+        the grasp pose (the standoff the hand's own geometry needs), and True; the plan itself
+        and False when none does (the check would refuse it: ``grasp_clearance``)."""
+        checker = self._scene_checker()
         approach = quat_to_matrix(plan.palm_pose[3:])[:, 0]
-        cfg = self.config
-        for extra in STANDOFF_STEPS:
+
+        def moved(extra: float) -> np.ndarray:
             pose = plan.palm_pose.copy()
             pose[:3] -= extra * approach
-            d_obj, d_table = self._checker.clearance(pose, plan.preshape, box)
-            if d_obj >= cfg.object_clearance and d_table >= cfg.palm_table_clearance:
-                return _with_pose(plan, pose, {"extra_standoff": extra}) if extra else plan
-        return plan
+            return pose
+
+        last = STANDOFF_STEPS[-1]
+        for k, extra in enumerate(STANDOFF_STEPS):
+            # after the plan itself, the farthest step: when even that does not clear, give up
+            # (the hand moves away from the box along its approach; saves the steps between)
+            if k == 1 and not checker.clears(moved(last), plan.preshape, box):
+                break
+            if (k >= 1 and extra == last) or checker.clears(moved(extra), plan.preshape, box):
+                if not extra:
+                    return plan, True
+                return _with_pose(plan, moved(extra), {"extra_standoff": extra}), True
+        return plan, False
 
     def _ordered(self, box: OrientedBox, faces: list[BoxFace]) -> list[BoxFace]:
         """Reach-aware face order: the top, then the sides by how much they face the robot."""
@@ -377,13 +394,17 @@ class HeuristicPlanner:
             if k >= n * self.config.max_checks or arm_checks >= n * self.config.max_arm_checks:
                 break
             noise = self.config.plan_noise
-            plan = self._clear(
+            plan, cleared = self._clear(
                 self._grasp(features, box, faces, face, gtype, noise, start, variant), box
             )
+            if not cleared:  # no standoff clears the box and the table at the grasp pose
+                verdicts["grasp_clearance"] = verdicts.get("grasp_clearance", 0) + 1
+                continue
             verdict = self._check(plan, box, hand_only=True)
             if verdict.ok:
                 arm_checks += 1
-                verdict = self._check(plan, box)
+                if self._checker.arm:  # the floating hand's check is the hand's
+                    verdict = self._check(plan, box, skip_hand=True)
             verdicts[verdict.reason] = verdicts.get(verdict.reason, 0) + 1
             if verdict.ok:
                 diagnostics = {**plan.diagnostics, "checked": k + 1, "verdicts": dict(verdicts)}
@@ -458,20 +479,18 @@ class HeuristicPlanner:
         start: float,
         variant: Mapping[str, float] | None = None,
     ) -> GraspPlan:
-        from scipy.spatial.transform import Rotation
-
         cfg = self.config
         variant = variant or {"turn": 0.0, "dz": 0.0}
         rotation = palm_rotation(face)
         if variant["turn"]:
-            turn = Rotation.from_rotvec(np.radians(variant["turn"]) * rotation[:, 0])
-            rotation = turn.as_matrix() @ rotation
+            turn = rotvec_to_matrix(np.radians(variant["turn"]) * rotation[:, 0])
+            rotation = turn @ rotation
         low, high = self._ranges[:, 0], self._ranges[:, 1]
         # Fixed draw order (position, orientation, preshape): same seed, same plan.
         jitter = self._rng.normal(0.0, cfg.position_sigma(gtype), 3) if noise else np.zeros(3)
         if noise:
-            tilt = Rotation.from_rotvec(self._rng.normal(0.0, cfg.orientation_sigma, 3))
-            rotation = tilt.as_matrix() @ rotation
+            tilt = rotvec_to_matrix(self._rng.normal(0.0, cfg.orientation_sigma, 3))
+            rotation = tilt @ rotation
             preshape = self._rng.uniform(low, high)
         else:
             preshape = 0.5 * (low + high)
@@ -498,8 +517,7 @@ class HeuristicPlanner:
                 )
                 + jitter
             )
-        quat = Rotation.from_matrix(rotation).as_quat(scalar_first=True)
-        quat = quat if quat[0] >= 0 else -quat  # one representative of q ~ -q
+        quat = matrix_to_quat(rotation)  # w >= 0: one representative of q ~ -q
         return GraspPlan(
             grasp_type=gtype,
             palm_pose=np.concatenate([position, quat / np.linalg.norm(quat)]),

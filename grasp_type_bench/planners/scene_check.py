@@ -84,7 +84,12 @@ class PerceivedSceneChecker:
             self._scenes.append(_Scene(True, protocol, config, object_clearance, table_clearance))
 
     def check(
-        self, palm_pose: np.ndarray, preshape: np.ndarray, box: Any, hand_only: bool = False
+        self,
+        palm_pose: np.ndarray,
+        preshape: np.ndarray,
+        box: Any,
+        hand_only: bool = False,
+        skip_hand: bool = False,
     ) -> Feasibility:
         """Verdict on one plan against a perceived box.
 
@@ -94,9 +99,17 @@ class PerceivedSceneChecker:
             box: The object's box: anything with ``center`` (3,), ``rotation`` (3, 3) and
                 ``extents`` (3,) [m] (perception's ``OrientedBox``).
             hand_only: Check the hand alone (no reach, no arm collisions; about 1 ms).
+            skip_hand: With the arm, check the arm's scene only (the caller's ``hand_only``
+                check of the same plan passed); without it, the hand's.
         """
         verdict = Feasibility("feasible")
-        for scene in self._scenes[:1] if hand_only else self._scenes:
+        if hand_only:
+            scenes = self._scenes[:1]
+        elif skip_hand and self.arm:
+            scenes = self._scenes[1:]
+        else:
+            scenes = self._scenes
+        for scene in scenes:
             verdict = scene.check(palm_pose, preshape, box)
             if not verdict.ok:
                 return verdict
@@ -111,6 +124,16 @@ class PerceivedSceneChecker:
         scene = self._scenes[0]
         scene.place_box(box)
         out = scene.checker.clearance(scene.data, palm_pose, preshape)
+        assert out is not None  # the floating hand reaches every pose
+        return out
+
+    def clears(self, palm_pose: np.ndarray, preshape: np.ndarray, box: Any) -> bool:
+        """Whether the hand at the grasp pose alone keeps the checker's clearances from the box
+        and the table (the last test of :meth:`check`, with early exits: cheaper than
+        :meth:`clearance` when only the answer matters)."""
+        scene = self._scenes[0]
+        scene.place_box(box)
+        out = scene.checker.clears(scene.data, palm_pose, preshape)
         assert out is not None  # the floating hand reaches every pose
         return out
 

@@ -144,16 +144,23 @@ class GraspExecutor:
         return None
 
     def place(
-        self, data: mujoco.MjData, arm_target: np.ndarray, hand: np.ndarray, static: bool = False
+        self,
+        data: mujoco.MjData,
+        arm_target: np.ndarray,
+        hand: np.ndarray,
+        static: bool = False,
+        collide: bool = True,
     ) -> None:
         """The robot at rest at a configuration, with the hand in its preshape: a forward pass,
         or with ``static`` only kinematics and collision detection (what contact checks read;
-        several times cheaper)."""
+        several times cheaper), and with ``collide=False`` kinematics alone (what distance
+        queries read)."""
         self.driver.teleport(data, arm_target)
         self.set_hand(data, hand, teleport=True)
         if static:
             mujoco.mj_kinematics(self.model, data)
-            mujoco.mj_collision(self.model, data)
+            if collide:
+                mujoco.mj_collision(self.model, data)
         else:
             mujoco.mj_forward(self.model, data)
 

@@ -94,22 +94,55 @@ class FeasibilityChecker:
         self._table = np.array([model.geom(C.TABLE_GEOM).id])
 
     def _min_distance(
-        self, data: mujoco.MjData, mine: np.ndarray, others: np.ndarray, cap: float
+        self,
+        data: mujoco.MjData,
+        mine: np.ndarray,
+        others: np.ndarray,
+        cap: float,
+        stop_below: float | None = None,
     ) -> tuple[float, str]:
         """Smallest signed distance between the geoms ``mine`` and ``others`` (capped) [m], and
-        the body of ``mine`` it is measured from (empty when nothing is nearer than the cap)."""
-        best, name = cap, ""
+        the body of ``mine`` it is measured from (empty when nothing is nearer than the cap).
+
+        The pairs' bounding-sphere gaps are computed at once and the exact distances
+        (``mj_geomDistance``) queried nearest gap first, until the next gap exceeds the best
+        distance found: most pairs are far apart and never queried. With ``stop_below`` the
+        search ends at the first pair nearer than that (the caller only asks whether the
+        distance reaches it; the value returned is then an upper bound).
+        """
+        best, nearest = cap, -1
         pos, rbound = data.geom_xpos, self._model.geom_rbound
-        for h in mine:
-            for o in others:
-                # bounding spheres first: most pairs are far apart
-                gap = float(np.linalg.norm(pos[h] - pos[o])) - rbound[h] - rbound[o]
-                if gap >= best:
-                    continue
-                dist = float(mujoco.mj_geomDistance(self._model, data, h, o, best, None))
-                if dist < best:
-                    best, name = dist, self._model.body(self._model.geom_bodyid[h]).name
-        return best, name
+        diff = pos[mine][:, None, :] - pos[others][None, :, :]
+        # elementwise squares and a 3-term sum: no BLAS (the same bits on every CPU)
+        centre = np.sqrt((diff * diff).sum(axis=2))
+        gaps = (centre - rbound[mine][:, None] - rbound[others][None, :]).ravel()
+        n_others = len(others)
+        for index in np.argsort(gaps, kind="stable"):
+            if gaps[index] >= best:
+                break
+            h, o = int(mine[index // n_others]), int(others[index % n_others])
+            dist = float(mujoco.mj_geomDistance(self._model, data, h, o, best, None))
+            if dist < best:
+                best, nearest = dist, h
+                if stop_below is not None and best < stop_below:
+                    break
+        if nearest < 0:
+            return best, ""
+        return best, self._model.body(self._model.geom_bodyid[nearest]).name
+
+    def _place_at_grasp(
+        self, start: mujoco.MjData, palm_pose: np.ndarray, preshape: np.ndarray
+    ) -> bool:
+        """The robot placed (kinematics only) at the grasp pose in the scratch data; False when
+        the pose is unreachable."""
+        ex, data = self.executor, self._data
+        mujoco.mj_copyData(data, self._model, start)
+        targets = ex.driver.plan([np.asarray(palm_pose, dtype=np.float64)])
+        if targets is None:
+            return False
+        hand = ex.hand_targets(np.asarray(preshape, dtype=np.float64))
+        ex.place(data, targets[0], hand, static=True, collide=False)
+        return True
 
     def clearance(
         self, start: mujoco.MjData, palm_pose: np.ndarray, preshape: np.ndarray
@@ -117,18 +150,31 @@ class FeasibilityChecker:
         """Hand-object and (palm or hand)-table distances at the grasp pose alone [m] (capped at
         5 cm), or None when the pose is unreachable: the cheap part of :meth:`check`, for a
         planner searching a standoff."""
-        ex, data = self.executor, self._data
-        mujoco.mj_copyData(data, self._model, start)
-        targets = ex.driver.plan([np.asarray(palm_pose, dtype=np.float64)])
-        if targets is None:
+        if not self._place_at_grasp(start, palm_pose, preshape):
             return None
-        hand = ex.hand_targets(np.asarray(preshape, dtype=np.float64))
-        ex.place(data, targets[0], hand, static=True)
+        data = self._data
         d_obj, _ = self._min_distance(data, self._hand, self._object, 0.05)
         d_table, _ = self._min_distance(
             data, self._palm if self._yield else self._hand, self._table, 0.05
         )
         return d_obj, d_table
+
+    def clears(
+        self, start: mujoco.MjData, palm_pose: np.ndarray, preshape: np.ndarray
+    ) -> bool | None:
+        """Whether the hand at the grasp pose keeps the checker's clearances from the object
+        and the table (:meth:`check`'s last test, alone), or None when the pose is unreachable:
+        :meth:`clearance` with early exits, several times cheaper when the hand is inside the
+        object (the usual case while a planner searches a standoff)."""
+        if not self._place_at_grasp(start, palm_pose, preshape):
+            return None
+        data, cap = self._data, 0.05
+        d_obj, _ = self._min_distance(data, self._hand, self._object, cap, self.object_clearance)
+        if d_obj < self.object_clearance:
+            return False
+        near_table = self._palm if self._yield else self._hand
+        d_table, _ = self._min_distance(data, near_table, self._table, cap, self.table_clearance)
+        return not d_table < self.table_clearance
 
     def check(
         self, start: mujoco.MjData, palm_pose: np.ndarray, preshape: np.ndarray

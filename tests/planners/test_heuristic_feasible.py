@@ -10,6 +10,7 @@ from grasp_type_bench.planners import HeuristicPlanner
 from grasp_type_bench.planners.errors import NoFeasiblePlanError
 from grasp_type_bench.planners.scene_check import PerceivedSceneChecker
 from grasp_type_bench.sim.constants import TABLE_TOP_Z
+from grasp_type_bench.sim.poses import quat_to_matrix
 from grasp_type_bench.sim.scripted import palm_quat
 
 BOX = ((0.65, 0.0), (0.07, 0.09, 0.18))  # a bottle-sized box in the middle of the test region
@@ -82,3 +83,39 @@ def test_no_feasible_candidate_is_its_own_error(box_observation) -> None:
         HeuristicPlanner(plan_noise=False).plan(far, GraspType.POWER)
     assert sum(info.value.verdicts.values()) >= 1
     assert "feasible" not in info.value.verdicts
+
+
+def test_the_quick_clearance_answer_agrees_with_the_distances(
+    checker: PerceivedSceneChecker, bottle: dict
+) -> None:
+    # `clears` (early exits) must give the verdict of `clearance`'s distances: along one plan's
+    # approach axis, from inside the box to well clear of it
+    planner = HeuristicPlanner(plan_noise=False)
+    box = _box(planner, bottle)
+    for gtype in GraspType:
+        plan = planner.plan(bottle, gtype)
+        back = quat_to_matrix(plan.palm_pose[3:])[:, 0]  # the approach axis
+        answers = set()
+        for shift in np.linspace(-0.08, 0.08, 17):
+            pose = np.array(plan.palm_pose)
+            pose[:3] -= shift * back
+            d_obj, d_table = checker.clearance(pose, plan.preshape, box)
+            expected = d_obj >= 0.0 and d_table >= 0.005
+            assert checker.clears(pose, plan.preshape, box) is expected, (gtype, shift)
+            answers.add(expected)
+        assert answers == {True, False}  # both answers were exercised
+
+
+def test_the_arm_only_check_completes_the_hand_check(
+    checker: PerceivedSceneChecker, bottle: dict
+) -> None:
+    planner = HeuristicPlanner(plan_noise=False)
+    box = _box(planner, bottle)
+    good = planner.plan(bottle, GraspType.POWER)
+    assert checker.check(good.palm_pose, good.preshape, box, skip_hand=True).ok
+    side = palm_quat(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    far = np.concatenate([[1.6, 0.0, 1.2], side])
+    straight = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.0])
+    # out of reach: the hand alone passes, the arm's scene refuses
+    assert checker.check(far, straight, box, hand_only=True).ok
+    assert checker.check(far, straight, box, skip_hand=True).reason == "unreachable"
