@@ -1,17 +1,27 @@
 """The `smoke-lift` protocol: real benchmark trials that reach the close, the lift and the
-judgment, with their outcomes pinned (the feasible heuristic and the privileged oracle; the
-learned planners' outcomes follow their bundled models and are not pinned here)."""
+judgment, with their outcomes pinned: the feasible heuristic and the privileged oracle (lifts,
+slips, ``lift_failed``, ``no_contact``, ``no_feasible_plan``), and a test planner whose plans
+fail in every remaining way (``unreachable``, ``pregrasp_collision``, ``approach_collision``,
+``wrong_type``, ``planning_failed``). The learned planners' outcomes follow their bundled
+models and are not pinned here."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pytest
 
 from grasp_type_bench.bench.protocol import get_protocol
 from grasp_type_bench.bench.records import TrialRecord
 from grasp_type_bench.bench.runner import run_benchmark
+from grasp_type_bench.grasp_types import GraspType
+from grasp_type_bench.planners.base import GraspPlan
+from grasp_type_bench.planners.errors import PlannerInputError
+from grasp_type_bench.sim.constants import TABLE_TOP_Z
+from grasp_type_bench.sim.scripted import SCRIPTED_PRESHAPE, palm_quat, side_grasp_pose
 from grasp_type_bench.sim.trial_config import TrialConfig
 
 MUSTARD, LEGO, PLANE = "builtin/mustard_bottle", "builtin/lego_duplo", "builtin/toy_airplane"
@@ -84,3 +94,75 @@ def test_executed_trials_report_their_rise_and_reach_the_judgment(records) -> No
             assert trial["object_rise"] >= 0.05 and r.diagnostics["trial"]["contacts"], key
         else:
             assert trial["object_rise"] < 0.05, key
+
+
+class FailurePlanner:
+    """A privileged test planner whose plans fail each in their own way on `smoke-lift`: the
+    failure reasons the feasible planners never produce, through the bench's whole path."""
+
+    name = "smoke-failures"
+    version = "1.0"
+    privileged = True
+    supported_types = (GraspType.PRECISION, GraspType.POWER)
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def plan(self, observation: Any, grasp_type: Any = None, *, privileged: Any) -> GraspPlan:
+        verts = np.asarray(privileged.asset.vertices) @ privileged.object_pose[:3, :3].T
+        verts += privileged.object_pose[:3, 3]
+        lo, hi = verts.min(axis=0), verts.max(axis=0)
+        centre, radius = 0.5 * (lo + hi), 0.5 * float(hi[0] - lo[0])
+        side = palm_quat(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+        kind = (privileged.object_id, GraspType(grasp_type).label)
+        if kind == (MUSTARD, "power"):  # ends 3 cm inside the bottle
+            pose, preshape = side_grasp_pose(centre, radius, -0.03)
+        elif kind == (MUSTARD, "precision"):  # the pinch with the palm on the bottle: a wrap
+            pose, preshape = side_grasp_pose(centre, radius, 0.0)
+        elif kind == (LEGO, "power"):  # beyond the arm's reach
+            pose, preshape = np.concatenate([[1.4, 0.0, 1.2], side]), SCRIPTED_PRESHAPE
+        elif kind == (LEGO, "precision"):  # the pre-grasp in the table
+            pose = np.concatenate([[centre[0] - 0.15, centre[1], TABLE_TOP_Z + 0.03], side])
+            preshape = SCRIPTED_PRESHAPE
+        else:
+            raise PlannerInputError(f"smoke-failures plans nothing for {kind}")
+        return GraspPlan(grasp_type=grasp_type, palm_pose=pose, preshape=preshape)
+
+
+#: (requested type, object) -> (failure_reason, executed_type, lift_success) of FailurePlanner
+FAILURES = {
+    ("power", MUSTARD): ("approach_collision", "none", False),
+    ("precision", MUSTARD): ("wrong_type", "power", True),
+    ("power", LEGO): ("unreachable", "none", False),
+    ("precision", LEGO): ("pregrasp_collision", "none", False),
+    ("power", PLANE): ("planning_failed", "none", False),
+    ("precision", PLANE): ("planning_failed", "none", False),
+}
+
+
+def test_every_failure_kind_through_the_bench(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from grasp_type_bench.bench import trial
+    from grasp_type_bench.planners import available_planners, registry
+
+    available_planners()  # the built-ins and entry points first
+    monkeypatch.setattr(registry._REGISTRY, "_entries", dict(registry._REGISTRY._entries))
+    monkeypatch.setattr(trial, "_PLANNERS", {})
+    registry.register_planner(FailurePlanner.name)(FailurePlanner)
+    run_benchmark(get_protocol("smoke-lift"), [FailurePlanner.name], tmp_path, backend="serial")
+    rows = [json.loads(x) for x in (tmp_path / "results.jsonl").read_text().splitlines() if x]
+    recs = [TrialRecord.from_dict(r) for r in rows if "planner" in r]
+    got = {(r.requested_type, r.object_id): r for r in recs}
+    assert {k: (r.failure_reason, r.executed_type, r.lift_success) for k, r in got.items()} == (
+        FAILURES
+    )
+    for r in recs:
+        assert not r.success and r.failure_reason != "none"
+    # what ended before the approach has taken no simulated time; the others were simulated
+    for key in (("power", LEGO), ("precision", LEGO)):
+        assert got[key].diagnostics["trial"]["steps"] == 0, key
+    assert got[("power", MUSTARD)].diagnostics["trial"]["steps"] > 0
+    wrong = got[("precision", MUSTARD)]
+    assert wrong.in_hand and wrong.diagnostics["trial"]["object_rise"] >= 0.05
+    assert "smoke-failures plans nothing" in got[("power", PLANE)].diagnostics["error"]
