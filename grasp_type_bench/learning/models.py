@@ -4,7 +4,8 @@ x = [o' || theta] and a Gaussian-mixture prior over theta.
 Parameters are kept as plain arrays (what the model file stores); scikit-learn objects are only
 used to fit them and can be rebuilt from them (:meth:`TypeGraspModel.classifier`,
 :meth:`TypeGraspModel.prior`). Evaluation of the log-likelihood terms and their gradients is
-vectorised numpy, fast enough to sit inside L-BFGS-B.
+vectorised numpy, fast enough to sit inside L-BFGS-B, and BLAS-free (:mod:`grasp_type_bench._linalg`):
+a plan has the same bits whichever BLAS kernel the CPU selects.
 """
 
 from __future__ import annotations
@@ -14,10 +15,10 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from scipy.linalg import solve_triangular
 from sklearn.linear_model import LogisticRegression
 from sklearn.mixture import GaussianMixture
 
+from grasp_type_bench._linalg import cholesky, lower_inverse, matmul
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.learning.dataset import FEATURE_DIM, THETA_DIM
@@ -131,12 +132,16 @@ def _logsumexp(values: np.ndarray) -> np.ndarray:
 
 
 def _precision_cholesky(covariances: np.ndarray) -> np.ndarray:
-    """(K, D, D) upper factors P with P P^T = Sigma^-1, scikit-learn's ``precisions_cholesky_``."""
+    """(K, D, D) upper factors P with P P^T = Sigma^-1, scikit-learn's ``precisions_cholesky_``:
+    P = L^-T for the Cholesky factor L of Sigma, both computed without BLAS (_linalg)."""
     out = np.empty_like(covariances)
-    eye = np.eye(covariances.shape[-1])
     for k, cov in enumerate(covariances):
-        chol = np.linalg.cholesky(cov)
-        out[k] = solve_triangular(chol, eye, lower=True).T
+        try:
+            out[k] = lower_inverse(cholesky(cov)).T
+        except (
+            ValueError
+        ) as exc:  # the error numpy.linalg.cholesky raised before (callers catch it)
+            raise np.linalg.LinAlgError(f"GMM covariance {k}: {exc}") from None
     return out
 
 
@@ -282,7 +287,7 @@ class TypeGraspModel:
     def logit(self, features: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """w^T x + b for (..., 15) features and (..., 14) configurations; shape (...)."""
         w_o, w_t = self.coef[:FEATURE_DIM], self.coef[FEATURE_DIM:]
-        return np.asarray(features) @ w_o + np.asarray(theta) @ w_t + self.intercept
+        return np.asarray(matmul(features, w_o) + matmul(theta, w_t) + self.intercept)
 
     def success_probability(self, features: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """Predicted p(y = 1 | theta, o') = sigma(w^T x + b); shape (...)."""
@@ -304,9 +309,9 @@ class TypeGraspModel:
         """
         prec_chol: np.ndarray = self._prec_chol  # type: ignore[attr-defined]
         diff = theta - self.gmm_means  # (K, D)
-        y = (diff[:, None, :] @ prec_chol)[:, 0, :]  # (K, D): P_k^T (theta - mu_k)
+        y = matmul(diff[:, None, :], prec_chol)[:, 0, :]  # (K, D): P_k^T (theta - mu_k)
         log_comp = self._log_const - 0.5 * np.sum(y * y, axis=1)  # type: ignore[attr-defined]
         total = float(_logsumexp(log_comp))
         resp = np.exp(log_comp - total)
-        grad = -(resp @ (prec_chol @ y[:, :, None])[:, :, 0])  # -sum_k r_k P_k P_k^T diff_k
+        grad = -matmul(resp, matmul(prec_chol, y[:, :, None])[:, :, 0])  # -sum_k r_k P_k P_k^T d_k
         return total, grad

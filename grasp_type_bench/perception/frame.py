@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from grasp_type_bench._linalg import eigh3, matmul
 from grasp_type_bench.perception.errors import PerceptionInputError
 
 __all__ = ["ObjectFrame", "OrientedBox", "object_frame", "oriented_box"]
@@ -83,11 +84,11 @@ class ObjectFrame:
 
     def to_object(self, points: np.ndarray) -> FloatArray:
         """World points (..., 3) [m] expressed in this frame."""
-        return (np.asarray(points, dtype=np.float64) - self.origin) @ self.rotation
+        return matmul(np.asarray(points, dtype=np.float64) - self.origin, self.rotation)
 
     def to_world(self, points: np.ndarray) -> FloatArray:
         """Object-frame points (..., 3) [m] expressed in the world."""
-        return np.asarray(points, dtype=np.float64) @ self.rotation.T + self.origin
+        return matmul(points, self.rotation.T) + self.origin
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,7 +118,7 @@ class OrientedBox:
     def corners(self) -> FloatArray:
         """(8, 3) world corners [m], in sign-pattern order (-,-,-), (-,-,+) ... (+,+,+)."""
         signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-        return self.center + (signs * (self.extents / 2)) @ self.rotation.T
+        return self.center + matmul(signs * (self.extents / 2), self.rotation.T)
 
     def world_aligned(self) -> OrientedBox:
         """The same box with its axes relabelled to those nearest world x, y, z (docs/method.md §4).
@@ -163,10 +164,11 @@ def object_frame(points: np.ndarray, toward: np.ndarray) -> ObjectFrame:
     ref = ref / norm
     origin = pts.mean(axis=0)
     centred = pts - origin
-    _, vecs = np.linalg.eigh(centred.T @ centred)  # ascending eigenvalues
-    x = vecs[:, 2] if vecs[:, 2] @ ref >= 0 else -vecs[:, 2]
+    # scatter matrix and its eigenvectors without BLAS (the same bits on every CPU: _linalg)
+    _, vecs = eigh3(matmul(centred.T, centred))  # ascending eigenvalues
+    x = vecs[:, 2] if matmul(vecs[:, 2], ref) >= 0 else -vecs[:, 2]
     y = vecs[:, 1]
-    if np.cross(x, y) @ ref < 0:
+    if matmul(np.cross(x, y), ref) < 0:
         y = -y
     z = np.cross(x, y)
     z /= np.linalg.norm(z)

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from grasp_type_bench._linalg import matmul
 from grasp_type_bench.errors import AssetNotFoundError, ConfigError
 from grasp_type_bench.perception.errors import PCAFileError, PerceptionInputError
 
@@ -92,7 +93,8 @@ class VoxelPCA:
         self.n_samples = int(n_samples)
         self.whiten = bool(whiten)
         # Same arithmetic as sklearn's PCA._transform: project, then subtract the projected mean.
-        self._mean_projection = self.mean.reshape(1, -1) @ self.components.T
+        # BLAS-free products (the same bits on every CPU, grasp_type_bench._linalg)
+        self._mean_projection = matmul(self.mean.reshape(1, -1), self.components.T)
         scale = np.sqrt(self.explained_variance)
         scale[scale < np.finfo(np.float64).eps] = np.finfo(np.float64).eps
         self._scale = scale
@@ -169,7 +171,7 @@ class VoxelPCA:
                 f"VoxelPCA.transform expects grids of shape {self.grid_shape} (or {dim} flat), "
                 f"one or a batch, got {data.shape}"
             )
-        out = flat.astype(np.float64) @ self.components.T
+        out = matmul(flat.astype(np.float64), self.components.T)
         out -= self._mean_projection
         if self.whiten:
             out /= self._scale
@@ -182,7 +184,7 @@ class VoxelPCA:
         feats = feats.reshape(-1, self.n_components)
         if self.whiten:
             feats = feats * self._scale
-        flat = feats @ self.components + self.mean
+        flat = matmul(feats, self.components) + self.mean
         return flat.reshape(self.grid_shape) if single else flat.reshape(-1, *self.grid_shape)
 
     def save(self, path: str | os.PathLike[str]) -> Path:

@@ -12,6 +12,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from grasp_type_bench._linalg import matmul
 from grasp_type_bench.perception.errors import PerceptionInputError
 
 __all__ = ["backproject", "camera_rays", "check_camera", "valid_depth_mask"]
@@ -59,10 +60,15 @@ def check_camera(depth: np.ndarray, intrinsics: np.ndarray, camera_pose: np.ndar
 
 @lru_cache(maxsize=8)
 def _rays(k_flat: tuple[float, ...], height: int, width: int) -> FloatArray:
-    k_inv = np.linalg.inv(np.array(k_flat, dtype=np.float64).reshape(3, 3))
+    (fx, skew, cx), (_, fy, cy) = k_flat[0:3], k_flat[3:6]
     v, u = np.mgrid[0:height, 0:width].astype(np.float64)
-    pix = np.stack([u.ravel(), v.ravel(), np.ones(height * width)], axis=1)
-    rays = pix @ k_inv.T  # third component is exactly 1: depth is planar along the optical axis
+    # K r = [u, v, 1] solved by back substitution (K is upper triangular, check_camera), not
+    # with numpy.linalg.inv and a matrix product, whose BLAS kernel rounds differently on
+    # another CPU (grasp_type_bench._linalg); the third component is exactly 1: depth is planar
+    # along the optical axis
+    ry = (v.ravel() - cy) / fy
+    rx = (u.ravel() - cx - skew * ry) / fx
+    rays = np.stack([rx, ry, np.ones(height * width)], axis=1)
     rays.setflags(write=False)
     return rays
 
@@ -87,7 +93,7 @@ def _world_rays(
     k_flat: tuple[float, ...], height: int, width: int, rot_flat: tuple[float, ...]
 ) -> FloatArray:
     rot = np.array(rot_flat, dtype=np.float64).reshape(3, 3)
-    rays = np.ascontiguousarray(rot @ _rays(k_flat, height, width).T)  # (3, H*W): row gathers
+    rays = np.ascontiguousarray(matmul(rot, _rays(k_flat, height, width).T))  # (3, H*W): gathers
     rays.setflags(write=False)
     return rays
 

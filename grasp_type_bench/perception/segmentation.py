@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from grasp_type_bench._linalg import eigh3, matmul
 from grasp_type_bench.perception.config import PerceptionConfig
 from grasp_type_bench.perception.errors import EmptySegmentationError, TablePlaneNotFoundError
 
@@ -67,13 +68,16 @@ def _box_text(config: PerceptionConfig) -> str:
 
 
 def _plane_through(normal: FloatArray, point: FloatArray) -> FloatArray:
-    return np.append(normal, -float(normal @ point))
+    return np.append(normal, -float(matmul(normal, point)))
 
 
 def _refit(points: FloatArray) -> FloatArray:
     """Least-squares (orthogonal distance) plane through points, unit normal pointing up."""
     centre = points.mean(axis=0)
-    normal = np.linalg.svd(points - centre, full_matrices=False)[2][2]
+    centred = points - centre
+    # the scatter's smallest eigenvector (the last right singular vector of the centred
+    # points), BLAS-free so that the plane has the same bits on every CPU (_linalg)
+    normal = eigh3(matmul(centred.T, centred))[1][:, 0]
     if normal[2] < 0:
         normal = -normal
     return _plane_through(normal, centre)
@@ -97,7 +101,7 @@ def _ransac_numpy(sample: FloatArray, config: PerceptionConfig) -> FloatArray | 
     # Score on the first _SCORE_POINTS of the (already random) sample: enough to rank the
     # hypotheses, and the cost no longer grows with the sample (the refit uses all of it).
     scored = sample[:_SCORE_POINTS]
-    dist = np.abs(scored @ normals.T + offsets)
+    dist = np.abs(matmul(scored, normals.T) + offsets)
     counts = np.count_nonzero(dist < config.ransac_threshold, axis=0)
     best = int(np.argmax(counts))  # ties: the first hypothesis, so the result is deterministic
     return np.append(normals[best], offsets[best])
@@ -164,11 +168,11 @@ def fit_table_plane(points: FloatArray, config: PerceptionConfig) -> tuple[Float
     if plane is not None:
         # Two least-squares refinements on the inliers: the 3-point hypothesis is noisy.
         for _ in range(2):
-            mask = np.abs(sample @ plane[:3] + plane[3]) < config.ransac_threshold
+            mask = np.abs(matmul(sample, plane[:3]) + plane[3]) < config.ransac_threshold
             if np.count_nonzero(mask) < 3:
                 break
             plane = _refit(sample[mask])
-        dist = np.abs(sample @ plane[:3] + plane[3])
+        dist = np.abs(matmul(sample, plane[:3]) + plane[3])
         inliers = int(np.count_nonzero(dist < config.ransac_threshold))
     tilt = math.degrees(math.acos(min(1.0, plane[2]))) if plane is not None else float("nan")
     if plane is None or inliers < config.min_table_inliers or not tilt <= config.max_table_tilt_deg:
@@ -198,7 +202,7 @@ def segment_object(points: FloatArray, config: PerceptionConfig) -> Segmentation
     inside = np.flatnonzero(workspace)
     ws_points = points[inside]
     plane, inliers = fit_table_plane(ws_points, config)
-    above = ws_points @ plane[:3] + plane[3] > config.min_height
+    above = matmul(ws_points, plane[:3]) + plane[3] > config.min_height
     n_obj = int(np.count_nonzero(above))
     if n_obj < config.min_object_points:
         raise EmptySegmentationError(

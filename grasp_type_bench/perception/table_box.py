@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
+from grasp_type_bench._linalg import eigh3, matmul
 from grasp_type_bench.perception.errors import PerceptionInputError
 from grasp_type_bench.perception.frame import OrientedBox
 
@@ -24,10 +25,10 @@ FloatArray = NDArray[np.float64]
 
 def _plane_basis(normal: FloatArray, toward: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Two unit vectors spanning the plane, the first along ``toward`` where it can be."""
-    first = toward - (toward @ normal) * normal
+    first = toward - matmul(toward, normal) * normal
     if np.linalg.norm(first) < 1e-9:
         helper = np.eye(3)[int(np.argmin(np.abs(normal)))]
-        first = helper - (helper @ normal) * normal
+        first = helper - matmul(helper, normal) * normal
     first /= np.linalg.norm(first)
     return first, np.cross(normal, first)
 
@@ -38,7 +39,9 @@ def _min_area_rectangle(flat: FloatArray) -> tuple[FloatArray, FloatArray, Float
         hull = flat[ConvexHull(flat).vertices]
     except (QhullError, ValueError):  # collinear or too few points: fall back to 2-D PCA
         centred = flat - flat.mean(axis=0)
-        direction = np.linalg.eigh(centred.T @ centred)[1][:, 1]
+        # the 2-D scatter padded to 3x3 for MuJoCo's BLAS-free eigen solver; its largest
+        # eigenvector lies in the plane (the padded row and column are zero)
+        direction = eigh3(np.pad(matmul(centred.T, centred), (0, 1)))[1][:2, 2]
         hull = flat
         dirs = direction[None]
     else:
@@ -46,7 +49,7 @@ def _min_area_rectangle(flat: FloatArray) -> tuple[FloatArray, FloatArray, Float
         lengths = np.linalg.norm(edges, axis=1)
         dirs = edges[lengths > 1e-12] / lengths[lengths > 1e-12, None]
     normals = np.stack([-dirs[:, 1], dirs[:, 0]], axis=1)
-    along, across = hull @ dirs.T, hull @ normals.T
+    along, across = matmul(hull, dirs.T), matmul(hull, normals.T)
     area = np.ptp(along, axis=0) * np.ptp(across, axis=0)
     best = int(np.argmin(area))
     direction = dirs[best]
@@ -81,7 +84,7 @@ def table_aligned_box(
         )
     normal = plane[:3]
     first, second = _plane_basis(normal, np.asarray(toward, dtype=np.float64))
-    flat = np.stack([pts @ first, pts @ second], axis=1)
+    flat = np.stack([matmul(pts, first), matmul(pts, second)], axis=1)
     direction, low, high = _min_area_rectangle(flat)
     extent_2d = high - low
     centre_2d = (low + high) / 2
@@ -89,14 +92,14 @@ def table_aligned_box(
     y_in_plane = -direction[1] * first + direction[0] * second
     if extent_2d[1] > extent_2d[0]:  # make x the longer side
         x, extent_2d = y_in_plane, extent_2d[::-1]
-    if x @ toward < 0:
+    if matmul(x, toward) < 0:
         x = -x
     y = np.cross(normal, x)
     # Footprint centre (in the plane coordinates) lifted onto the plane, then up by half the height.
-    height = float(max(0.0, (pts @ normal + plane[3]).max()))
+    height = float(max(0.0, (matmul(pts, normal) + plane[3]).max()))
     centre_axis = direction * centre_2d[0] + np.array([-direction[1], direction[0]]) * centre_2d[1]
     on_plane = centre_axis[0] * first + centre_axis[1] * second
-    on_plane -= (on_plane @ normal + plane[3]) * normal
+    on_plane -= (matmul(on_plane, normal) + plane[3]) * normal
     centre = on_plane + normal * height / 2
     extents = np.array([extent_2d[0], extent_2d[1], height])
     return OrientedBox(centre, np.stack([x, y, normal], axis=1), extents)
