@@ -2,8 +2,16 @@
 
     f(theta, g) = -log sigma(w_g^T [o' || theta]) - lambda log GMM_g(theta)
 
-over theta with L-BFGS-B and the analytic gradient, palm pose unbounded and preshape joints within
-``PRESHAPE_PLANNING_LIMITS``; then keep the type with the lower objective, unless one is requested.
+over theta with a bounded quasi-/truncated-Newton method and the analytic gradient, palm pose
+unbounded and preshape joints within ``PRESHAPE_PLANNING_LIMITS``; then keep the type with the
+lower objective, unless one is requested.
+
+The optimiser (:data:`OPTIMIZERS`): ``"tnc"`` (default), scipy's truncated Newton with bounds, or
+``"lbfgsb"``, scipy's L-BFGS-B, the paper's. The default is TNC because it is plain C without BLAS,
+as the objective is (:mod:`grasp_type_bench._linalg`), so a MAP result has the same bits whichever
+BLAS kernel the CPU selects; L-BFGS-B's Fortran calls BLAS (``ddot``, ``daxpy``, ``dgemv``,
+``dpotrf``, ``dtrtrs``) on the 14-D iterates, and under OpenBLAS's Sandybridge kernel it stops at
+other points than under Haswell (docs/performance.md, "BLAS kernels").
 """
 
 from __future__ import annotations
@@ -22,6 +30,7 @@ from grasp_type_bench.learning.models import TypeGraspModel
 from grasp_type_bench.sim.constants import PRESHAPE_PLANNING_LIMITS
 
 __all__ = [
+    "OPTIMIZERS",
     "InferenceConfig",
     "InferenceResult",
     "MapPlan",
@@ -31,6 +40,9 @@ __all__ = [
     "theta_bounds",
 ]
 
+#: The optimisers of :class:`InferenceConfig` (scipy ``minimize`` methods ``TNC``, ``L-BFGS-B``).
+OPTIMIZERS: tuple[str, ...] = ("tnc", "lbfgsb")
+
 
 @dataclass(frozen=True)
 class InferenceConfig:
@@ -38,13 +50,17 @@ class InferenceConfig:
 
     Attributes:
         prior_weight: lambda, the weight of the log prior (paper: 0.5).
-        max_iterations: L-BFGS-B iteration cap per type.
-        gtol: L-BFGS-B projected-gradient tolerance (scipy default).
-        ftol: L-BFGS-B relative objective-decrease tolerance (scipy default).
+        max_iterations: Cap per type: L-BFGS-B iterations, or TNC objective evaluations (TNC's
+            only cap; each of its iterations evaluates a few times).
+        gtol: L-BFGS-B projected-gradient tolerance (scipy default); TNC: its own default.
+        ftol: L-BFGS-B relative objective-decrease tolerance (scipy default); TNC: its own
+            default.
         trust_position: Largest move of the palm position from the initial grasp [m], as box
-            bounds of L-BFGS-B, or None (the paper: unbounded; the prior alone holds the palm,
-            and with a linear classifier it drifts a median 10 cm, often out of reach).
+            bounds of the optimiser, or None (the paper: unbounded; the prior alone holds the
+            palm, and with a linear classifier it drifts a median 10 cm, often out of reach).
         trust_rotation: Largest change of each palm orientation angle [rad], or None.
+        optimizer: ``"tnc"`` (BLAS-free, the same bits on every CPU) or ``"lbfgsb"`` (the
+            paper's L-BFGS-B); see the module docstring.
     """
 
     prior_weight: float = 0.5
@@ -53,8 +69,13 @@ class InferenceConfig:
     ftol: float = 2.220446049250313e-09
     trust_position: float | None = None
     trust_rotation: float | None = None
+    optimizer: str = "tnc"
 
     def __post_init__(self) -> None:
+        if self.optimizer not in OPTIMIZERS:
+            raise ConfigError(
+                f"optimizer must be one of {list(OPTIMIZERS)}; got {self.optimizer!r}"
+            )
         if not (np.isfinite(self.prior_weight) and self.prior_weight >= 0):
             raise ConfigError(
                 f"prior_weight must be a finite number >= 0; got {self.prior_weight!r}"
@@ -89,9 +110,9 @@ class InferenceResult:
         theta_init: (14,) the initial configuration after clipping into the bounds.
         objective_init: f(theta_init).
         success_probability_init: sigma(w^T x) at ``theta_init``.
-        n_iterations: L-BFGS-B iterations.
-        converged: Whether L-BFGS-B reported success.
-        message: L-BFGS-B's termination message.
+        n_iterations: The optimiser's iterations.
+        converged: Whether the optimiser reported success.
+        message: The optimiser's termination message.
     """
 
     grasp_type: GraspType | None
@@ -123,7 +144,7 @@ class MapPlan:
 def theta_bounds(
     theta0: np.ndarray | None = None, config: InferenceConfig | None = None
 ) -> list[tuple[float | None, float | None]]:
-    """L-BFGS-B bounds: the palm pose (6) unbounded, or within the trust region around
+    """Optimiser bounds: the palm pose (6) unbounded, or within the trust region around
     ``theta0`` when ``config`` sets one; the preshape (8) within PRESHAPE_PLANNING_LIMITS."""
     pose: list[tuple[float | None, float | None]] = [(None, None)] * 6
     if theta0 is not None and config is not None:
@@ -162,7 +183,8 @@ def infer_type(
     theta0: np.ndarray,
     config: InferenceConfig | None = None,
 ) -> InferenceResult:
-    """Run L-BFGS-B for one model from ``theta0`` (clipped into the bounds first).
+    """Run the configured optimiser for one model from ``theta0`` (clipped into the bounds
+    first).
 
     Args:
         model: The type's (or the type-free) model.
@@ -177,16 +199,21 @@ def infer_type(
     start[6:] = np.clip(start[6:], lo, hi)
     lam = config.prior_weight
     f0, _ = objective(model, feats, start, lam)
+    if config.optimizer == "lbfgsb":
+        method = "L-BFGS-B"
+        options = {"maxiter": config.max_iterations, "gtol": config.gtol, "ftol": config.ftol}
+    else:
+        method, options = "TNC", {"maxfun": config.max_iterations}
     res = minimize(
         lambda t: objective(model, feats, t, lam),
         start,
-        method="L-BFGS-B",
+        method=method,
         jac=True,
         bounds=theta_bounds(start, config),
-        options={"maxiter": config.max_iterations, "gtol": config.gtol, "ftol": config.ftol},
+        options=options,
     )
     theta = np.asarray(res.x, dtype=np.float64)
-    theta[6:] = np.clip(theta[6:], lo, hi)  # L-BFGS-B keeps bounds; guard against round-off
+    theta[6:] = np.clip(theta[6:], lo, hi)  # the optimiser keeps bounds; guard against round-off
     value, _ = objective(model, feats, theta, lam)
     if value > f0:  # a failed line search can end above the start: never return a worse grasp
         theta, value = start, f0

@@ -4,8 +4,8 @@ x = [o' || theta] and a Gaussian-mixture prior over theta.
 Parameters are kept as plain arrays (what the model file stores); scikit-learn objects are only
 used to fit them and can be rebuilt from them (:meth:`TypeGraspModel.classifier`,
 :meth:`TypeGraspModel.prior`). Evaluation of the log-likelihood terms and their gradients is
-vectorised numpy, fast enough to sit inside L-BFGS-B, and BLAS-free (:mod:`grasp_type_bench._linalg`):
-a plan has the same bits whichever BLAS kernel the CPU selects.
+vectorised numpy, fast enough to sit inside the optimiser, and BLAS-free
+(:mod:`grasp_type_bench._linalg`): a plan has the same bits whichever BLAS kernel the CPU selects.
 """
 
 from __future__ import annotations

@@ -54,9 +54,10 @@ SELECT_RULES: tuple[str, ...] = ("probability", "objective")
 #: feasible (0: the start itself, feasible by construction).
 _PULLBACK: tuple[float, ...] = (1.0, 0.5, 0.25, 0.0)
 #: MAP results are rounded to this many decimals of θ's units (0.1 mm, 0.1 mrad) before they
-#: are checked and executed. L-BFGS-B stops at slightly different points (about 1e-8) under
-#: another BLAS kernel (another CPU); on a 1e-4 grid a plan changes only when a coordinate lies
-#: within that distance of a grid boundary (docs/performance.md, "BLAS kernels").
+#: are checked and executed: the plan then does not carry the optimiser's last digits (with
+#: ``optimizer="lbfgsb"``, whose BLAS calls stop it at points about 1e-8 apart on another CPU, a
+#: plan changes only where a coordinate lies that close to a grid line; docs/performance.md,
+#: "BLAS kernels").
 MAP_DECIMALS = 4
 
 #: File name of the bundled model in ``assets/models/`` (written by ``grasp-type-bench train``).
@@ -114,7 +115,8 @@ class _LearnedPlanner:
     """Shared machinery: model loading, perception, heuristic initialisation, MAP inference."""
 
     name = ""
-    version = "1.0.0"
+    #: 1.1.0: MAP with TNC (BLAS-free) instead of L-BFGS-B by default
+    version = "1.1.0"
     supported_types: tuple[GraspType, ...] = (GraspType.PRECISION, GraspType.POWER)
 
     def __init__(
@@ -132,6 +134,7 @@ class _LearnedPlanner:
         trust_position: float | None = 0.03,
         trust_rotation: float | None = 0.25,
         select: str = "probability",
+        optimizer: str = "tnc",
     ) -> None:
         from grasp_type_bench.learning.inference import InferenceConfig
         from grasp_type_bench.learning.serialization import load_models
@@ -164,6 +167,7 @@ class _LearnedPlanner:
             max_iterations=max_iterations,
             trust_position=None if paper else trust_position,
             trust_rotation=None if paper else trust_rotation,
+            optimizer=optimizer,
         )
         # The initial grasps are the heuristic's noise-free feasible grasps (mode "feasible";
         # "paper": its literal grasp on the face closest to the camera), unless the heuristic
@@ -395,7 +399,7 @@ class TypeAwarePlanner(_LearnedPlanner):
             ``assets/models/grasp_model.npz``.
         protocol_hash: If given, the protocol hash the model must have been trained under.
         prior_weight: lambda, the weight of the log prior (paper: 0.5).
-        max_iterations: L-BFGS-B iteration cap per type.
+        max_iterations: The optimiser's cap per type (``InferenceConfig.max_iterations``).
         heuristic: Options of the heuristic initialiser (``HeuristicConfig`` fields); default
             ``{"plan_noise": False}``.
         seed: Seed of the heuristic initialiser (only matters with ``plan_noise``).
@@ -412,6 +416,9 @@ class TypeAwarePlanner(_LearnedPlanner):
         trust_position: Trust-region radius of the palm position [m] (None: unbounded).
         trust_rotation: Trust-region radius of each palm orientation angle [rad].
         select: How one result is chosen among the starts' (:data:`SELECT_RULES`).
+        optimizer: MAP's optimiser: ``"tnc"`` (default; BLAS-free, so a plan has the same bits
+            on every CPU) or ``"lbfgsb"`` (the paper's L-BFGS-B;
+            :mod:`grasp_type_bench.learning.inference`).
 
     Raises:
         ModelNotFoundError: No model file. ModelFileError / ProtocolMismatchError: unusable model.
@@ -462,7 +469,8 @@ class TypeFreePlanner(_LearnedPlanner):
 
     Args:
         model_path, protocol_hash, prior_weight, max_iterations, heuristic, seed,
-            check_protocol, mode, restarts, trust_position, trust_rotation, select: As for
+            check_protocol, mode, restarts, trust_position, trust_rotation, select, optimizer: As
+            for
             :class:`TypeAwarePlanner` (the same inference budget).
         default_type: Type executed when ``plan`` is given none.
         init_type: Type whose heuristic grasp (standoff) initialises inference.
@@ -487,6 +495,7 @@ class TypeFreePlanner(_LearnedPlanner):
         trust_position: float | None = 0.03,
         trust_rotation: float | None = 0.25,
         select: str = "probability",
+        optimizer: str = "tnc",
     ) -> None:
         super().__init__(
             model_path=model_path,
@@ -501,6 +510,7 @@ class TypeFreePlanner(_LearnedPlanner):
             trust_position=trust_position,
             trust_rotation=trust_rotation,
             select=select,
+            optimizer=optimizer,
         )
         self.default_type = parse_grasp_type(default_type)
         self.init_type = parse_grasp_type(init_type)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import trimesh
 
+from grasp_type_bench._linalg import matmul
 from grasp_type_bench.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -169,4 +170,4 @@ def sample_object_pose(
         raise ConfigError(f"pose_index must be in [0, {k}) for {asset.object_id}, got {pose_index}")
     place = _yaw(float(rng.uniform(float(yaw_range[0]), float(yaw_range[1]))))
     place[:3, 3] = (rng.uniform(x0, x1), rng.uniform(y0, y1), table_z)
-    return place @ asset.resting_poses[pose_index]
+    return matmul(place, asset.resting_poses[pose_index])

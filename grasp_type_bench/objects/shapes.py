@@ -14,6 +14,8 @@ from itertools import pairwise
 import numpy as np
 import trimesh
 
+from grasp_type_bench._linalg import matmul
+
 __all__ = [
     "box",
     "frustum",
@@ -49,7 +51,7 @@ def box(
     corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
     c, s = np.cos(yaw), np.sin(yaw)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return _hull(corners @ rot.T + np.asarray(center, dtype=np.float64))
+    return _hull(matmul(corners, rot.T) + np.asarray(center, dtype=np.float64))
 
 
 def _ring(radius: float, z: float, aspect: tuple[float, float], sections: int) -> np.ndarray:

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from grasp_type_bench._linalg import matmul
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.sim.constants import PRESHAPE_LIMITS
@@ -172,7 +173,7 @@ class CandidateConfig:
 def _frame(approach: np.ndarray, fingers: np.ndarray) -> np.ndarray:
     """Palm rotation (columns x = approach, y = thumb side, z = fingers)."""
     x = approach / np.linalg.norm(approach)
-    z = fingers - (fingers @ x) * x
+    z = fingers - matmul(fingers, x) * x
     z /= np.linalg.norm(z)
     return np.stack([x, np.cross(z, x), z], axis=1)
 
@@ -180,7 +181,7 @@ def _frame(approach: np.ndarray, fingers: np.ndarray) -> np.ndarray:
 def _surface_distance(points: np.ndarray, centre: np.ndarray, rot: np.ndarray) -> float | None:
     """How far in front of the palm centre (along palm x) the nearest object point under the
     palm face lies [m], or None when no point is under it."""
-    rel = (points - centre) @ rot
+    rel = matmul(points - centre, rot)
     under = (np.abs(rel[:, 1]) <= PALM_HALF_WIDTH) & (np.abs(rel[:, 2]) <= PALM_HALF_LENGTH)
     if not under.any():
         return None
@@ -302,7 +303,7 @@ def sample_candidates(
             # the grasp point between the thumb and the finger tips: at the pinch point for a
             # pinch, nearer the palm for a power grasp (the fingers curl around it)
             reach = 1.0 if not power else float(rng.uniform(0.5, 1.0))
-            pos = point - rot @ (reach * pinch_point_in_palm(preshape))
+            pos = point - matmul(rot, reach * pinch_point_in_palm(preshape))
             params.update(reach=reach)
         params.update(placement="wrap" if wrap else "centre", surface_point=surface)
         params.update(grasp_point=[round(float(v), 4) for v in point])

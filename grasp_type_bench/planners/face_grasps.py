@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from grasp_type_bench._linalg import matmul
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.planners.faces import BoxFace
 from grasp_type_bench.sim.pinch import pinch_point_in_palm
@@ -83,8 +84,8 @@ def place_on_face(
         inside = np.array([center[0], center[1], z])
         surface = face.center + (z - face.center[2]) * np.array([0.0, 0.0, 1.0])
     if grasp_type == GraspType.PRECISION:
-        return np.asarray(inside - rotation @ pinch_point_in_palm(preshape))
+        return np.asarray(inside - matmul(rotation, pinch_point_in_palm(preshape)))
     # power: the palm face standoff out from the surface, behind the centre line by the offset
-    gap = float((inside - surface) @ approach)  # depth of the centre line behind the face
+    gap = float(matmul(inside - surface, approach))  # depth of the centre line behind the face
     along = inside - fingers * rule.finger_offset
     return np.asarray(along - approach * (gap + rule.power_standoff))

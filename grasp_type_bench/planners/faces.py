@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from grasp_type_bench._linalg import matmul
+
 __all__ = [
     "BoxFace",
     "box_faces",
@@ -80,7 +82,7 @@ def box_faces(center: np.ndarray, rotation: np.ndarray, extents: np.ndarray) -> 
                     extents[others].copy(),
                 )
             )
-    up = [float(n @ _WORLD_Z) for _, n, _, _ in raw]
+    up = [float(matmul(n, _WORLD_Z)) for _, n, _, _ in raw]
     top, bottom = int(np.argmax(up)), int(np.argmin(up))
     faces = []
     for k, (c, n, e, lengths) in enumerate(raw):
@@ -92,7 +94,7 @@ def box_faces(center: np.ndarray, rotation: np.ndarray, extents: np.ndarray) -> 
 def _facing(face: BoxFace, position: np.ndarray, cos_min: float) -> bool:
     to_pos = position - face.center
     dist = float(np.linalg.norm(to_pos))
-    return dist > 0.0 and float(face.normal @ to_pos) / dist > cos_min
+    return dist > 0.0 and float(matmul(face.normal, to_pos)) / dist > cos_min
 
 
 def candidate_faces(
@@ -130,7 +132,7 @@ def candidate_faces(
     top = next(f for f in faces if f.is_top)
     height = object_height
     if height is None:
-        height = float(np.abs(np.asarray(rotation).T @ _WORLD_Z) @ np.asarray(extents))
+        height = float(matmul(np.abs(matmul(np.asarray(rotation).T, _WORLD_Z)), extents))
     if height < small_object_height:
         return [top]
     cam = np.asarray(camera_position, dtype=np.float64)
@@ -162,7 +164,7 @@ def face_anchor(face: BoxFace, points: np.ndarray) -> np.ndarray:
         return face.center.copy()
     pts = np.asarray(points, dtype=np.float64)
     nearest = pts[int(np.argmin(np.sum((pts - face.center) ** 2, axis=1)))]
-    return nearest - float((nearest - face.center) @ face.normal) * face.normal
+    return nearest - float(matmul(nearest - face.center, face.normal)) * face.normal
 
 
 def palm_rotation(face: BoxFace) -> np.ndarray:
@@ -188,7 +190,7 @@ def palm_rotation(face: BoxFace) -> np.ndarray:
     else:
         k = int(np.argmax(np.abs(face.edges[:, 2])))
         thumb = face.edges[k] * (1.0 if face.edges[k, 2] >= 0 else -1.0)
-    thumb = thumb - (thumb @ approach) * approach  # exact orthogonality against round-off
+    thumb = thumb - matmul(thumb, approach) * approach  # exact orthogonality against round-off
     thumb /= np.linalg.norm(thumb)
     fingers = np.cross(approach, thumb)
     return np.stack([approach, thumb, fingers], axis=1)

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from grasp_type_bench._linalg import matmul
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.planners.base import GraspPlan, resolve_grasp_type
@@ -64,7 +65,7 @@ def _height_above_table(box: OrientedBox, table_plane: np.ndarray) -> float | No
     if abs(c) < 1e-9:
         return None
     # Highest box corner: the centre plus the half extents' vertical reach.
-    top_z = float(box.center[2] + 0.5 * np.abs(box.rotation[2]) @ box.extents)
+    top_z = float(box.center[2] + 0.5 * matmul(np.abs(box.rotation[2]), box.extents))
     table_z = -(a * box.center[0] + b * box.center[1] + d) / c
     return top_z - table_z
 
@@ -345,7 +346,7 @@ class HeuristicPlanner:
         to_robot[2] = 0.0
         to_robot /= max(float(np.linalg.norm(to_robot)), 1e-9)
         sides = sorted(
-            (f for f in faces if not f.is_top), key=lambda f: -float(f.normal @ to_robot)
+            (f for f in faces if not f.is_top), key=lambda f: -float(matmul(f.normal, to_robot))
         )
         return [f for f in faces if f.is_top] + sides
 
@@ -484,13 +485,13 @@ class HeuristicPlanner:
         rotation = palm_rotation(face)
         if variant["turn"]:
             turn = rotvec_to_matrix(np.radians(variant["turn"]) * rotation[:, 0])
-            rotation = turn @ rotation
+            rotation = matmul(turn, rotation)
         low, high = self._ranges[:, 0], self._ranges[:, 1]
         # Fixed draw order (position, orientation, preshape): same seed, same plan.
         jitter = self._rng.normal(0.0, cfg.position_sigma(gtype), 3) if noise else np.zeros(3)
         if noise:
             tilt = rotvec_to_matrix(self._rng.normal(0.0, cfg.orientation_sigma, 3))
-            rotation = tilt @ rotation
+            rotation = matmul(tilt, rotation)
             preshape = self._rng.uniform(low, high)
         else:
             preshape = 0.5 * (low + high)
@@ -503,7 +504,7 @@ class HeuristicPlanner:
                 raised, position = float(lifted[2] - position[2]), lifted
         else:
             table_z = _table_height(features.table_plane, box.center)
-            top_z = float(box.center[2] + 0.5 * np.abs(box.rotation[2]) @ box.extents)
+            top_z = float(box.center[2] + 0.5 * matmul(np.abs(box.rotation[2]), box.extents))
             rule = FacePlacement(
                 power_standoff=cfg.wrap_standoff,
                 finger_offset=cfg.finger_offset,

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from grasp_type_bench._linalg import matmul
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.planners.base import GraspPlan, resolve_grasp_type
@@ -130,7 +131,7 @@ class OraclePlanner:
             pick = np.random.default_rng(0).choice(len(verts), _MAX_POINTS, replace=False)
             verts = verts[np.sort(pick)]
         pose = np.asarray(privileged.object_pose)
-        return np.asarray(verts @ pose[:3, :3].T + pose[:3, 3])
+        return np.asarray(matmul(verts, pose[:3, :3].T) + pose[:3, 3])  # BLAS-free: _linalg
 
     def feasible_candidates(
         self, privileged: Any, grasp_type: GraspType, verdicts: dict[str, int] | None = None

@@ -12,6 +12,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from grasp_type_bench._linalg import matmul
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.executor import GraspExecutor
 from grasp_type_bench.sim.physics import DEFAULT_PHYSICS, PhysicsProtocol
@@ -118,8 +119,8 @@ def pinch_grasp_pose(
         quat = palm_quat(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))
     else:
         quat = palm_quat(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
-    pos = np.asarray(center, dtype=np.float64) - quat_to_matrix(quat) @ pinch_point_in_palm(
-        preshape
+    pos = np.asarray(center, dtype=np.float64) - matmul(
+        quat_to_matrix(quat), pinch_point_in_palm(preshape)
     )
     return np.concatenate([pos, quat]), np.asarray(preshape, dtype=np.float64).copy()
 
@@ -140,7 +141,7 @@ def upright_pose(
 
 def world_bounds(env: Any, object_id: str, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Axis-aligned world bounds of the object's mesh at ``pose``."""
-    verts = env.unwrapped.object_asset(object_id).vertices @ pose[:3, :3].T + pose[:3, 3]
+    verts = matmul(env.unwrapped.object_asset(object_id).vertices, pose[:3, :3].T) + pose[:3, 3]
     return verts.min(axis=0), verts.max(axis=0)
 
 

@@ -1,0 +1,93 @@
+"""Plans are bit-identical under another BLAS kernel (another CPU).
+
+OpenBLAS picks its kernels by CPU (SkylakeX, Haswell, Sandybridge, ...; ``OPENBLAS_CORETYPE``
+forces one), and they round differently. Perception, the PCA features, the GMM prior, MAP
+inference (TNC) and the oracle's sampling avoid BLAS (``grasp_type_bench._linalg``), so every
+planner's plan and diagnostics must have the same bits under the default kernel and another one
+(docs/performance.md, "BLAS kernels"). The child also reports a BLAS product, which must differ
+between the kernels: the comparison would prove nothing if the kernel had not changed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+_SCRIPT = r"""
+import hashlib, json
+import gymnasium as gym
+import numpy as np
+from threadpoolctl import threadpool_info
+import grasp_type_bench  # noqa: F401 (registers the envs)
+from grasp_type_bench.grasp_types import GraspType
+from grasp_type_bench.planners import make_planner
+
+def bits(value):
+    if isinstance(value, dict):
+        return {k: bits(v) for k, v in value.items() if k not in ("model", "planning_time_s")}
+    if isinstance(value, (list, tuple)):
+        return [bits(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return np.ascontiguousarray(value, dtype=np.float64).tobytes().hex()
+    return value.hex() if isinstance(value, float) else value
+
+env = gym.make("GraspType-v0", object_ids=["builtin/chips_can"], privileged=True)
+planners = {
+    "type-aware": make_planner("type-aware"),
+    "type-free": make_planner("type-free"),
+    "heuristic": make_planner("heuristic"),
+    "oracle": make_planner("oracle", k=2, candidates=24),
+}
+plans = {}
+for seed in (1, 2):
+    obs, info = env.reset(seed=seed)
+    for name, planner in planners.items():
+        for gtype in (GraspType.PRECISION, GraspType.POWER):
+            if name == "oracle" and gtype is GraspType.PRECISION:
+                continue  # one oracle plan per pose keeps the test short
+            planner.reset(seed=seed)
+            extra = {"privileged": info["privileged"]} if name == "oracle" else {}
+            plan = planner.plan(obs, gtype, **extra)
+            plans[f"{seed}/{name}/{gtype.label}"] = bits(
+                {"action": plan.to_action(), "score": plan.score, **plan.diagnostics}
+            )
+a = np.random.default_rng(0).normal(size=(64, 64))
+print(json.dumps({
+    "kernel": sorted({i.get("architecture") for i in threadpool_info()} - {None}),
+    "blas_product": hashlib.sha256((a @ a).tobytes()).hexdigest(),
+    "plans": plans,
+}))
+"""
+
+
+def _default_kernel() -> str:
+    import numpy  # noqa: F401 (loads OpenBLAS)
+    from threadpoolctl import threadpool_info
+
+    return str(next(i.get("architecture") for i in threadpool_info() if i.get("architecture")))
+
+
+def _run(coretype: str | None) -> dict:
+    env = dict(os.environ)
+    env.pop("OPENBLAS_CORETYPE", None)
+    if coretype:
+        env["OPENBLAS_CORETYPE"] = coretype
+    proc = subprocess.run(
+        [sys.executable, "-c", _SCRIPT], capture_output=True, text=True, env=env, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_plans_do_not_depend_on_the_blas_kernel() -> None:
+    # Haswell (the issue's kernel) unless it is this CPU's own; then Sandybridge (AVX, no FMA),
+    # which any CPU that runs Haswell's kernels also runs
+    other = "Haswell" if _default_kernel() != "Haswell" else "Sandybridge"
+    default, forced = _run(None), _run(other)
+    assert forced["kernel"] == [other]
+    assert forced["blas_product"] != default["blas_product"]  # the kernels do round differently
+    assert len(default["plans"]) == 14
+    for key, plan in default["plans"].items():
+        assert forced["plans"][key] == plan, key
