@@ -7,8 +7,12 @@ provenance field, which names the kernel, and measured durations are left out), 
 differing table files. The planner's own values (``score`` and ``diagnostics.plan``:
 perception's box, MAP objectives, θ before its conversion to a plan) may differ in the last
 bits; everything else (the executed action ``diagnostics.action``, the trial's outcome and its
-measurements) must not. Exit status 1 when anything
-but planner diagnostics differs.
+measurements) must not. Exit status 1 when anything but planner diagnostics differs; with
+``--strict``, when anything differs at all (planning is BLAS-free, so the planner's values must
+have the same bits too).
+
+``--coretype`` defaults to Haswell, or to Sandybridge where Haswell is the CPU's own kernel (an
+AVX2 CPU without AVX-512): the comparison needs a kernel that differs from the default.
 
     .venv/bin/python tools/blas_kernels.py --protocol smoke --objects builtin/mustard_bottle
 """
@@ -71,14 +75,28 @@ def _diff(a: Any, b: Any, path: str = "") -> list[str]:
     return [] if a == b else [f"{path}: {a!r} vs {b!r}"]
 
 
+def _other_kernel() -> str:
+    """Haswell, unless that is this CPU's default kernel; then Sandybridge (AVX, no FMA)."""
+    import numpy  # noqa: F401 (loads OpenBLAS)
+    from threadpoolctl import threadpool_info
+
+    kernels = {i.get("architecture") for i in threadpool_info()}
+    return "Sandybridge" if "Haswell" in kernels else "Haswell"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--protocol", default="smoke")
     parser.add_argument("--planners", default="type-aware,type-free,heuristic")
     parser.add_argument("--objects", default="")
     parser.add_argument("--workers", type=int, default=1)
-    parser.add_argument("--coretype", default="Haswell")
+    parser.add_argument("--coretype", default="")
+    parser.add_argument(
+        "--strict", action="store_true", help="planner values count as differences too"
+    )
     args = parser.parse_args()
+    args.coretype = args.coretype or _other_kernel()
+    print(f"default kernel against OPENBLAS_CORETYPE={args.coretype}")
     with tempfile.TemporaryDirectory() as tmp:
         default, other = Path(tmp) / "default", Path(tmp) / args.coretype
         _bench(default, args, None)
@@ -89,7 +107,7 @@ def main() -> int:
             lines = _diff(a[key], b.get(key))
             if lines:
                 differing += 1
-                beyond_plan += any(not _planner_value(ln) for ln in lines)
+                beyond_plan += args.strict or any(not _planner_value(ln) for ln in lines)
                 outcome = (a[key]["success"], a[key]["failure_reason"])
                 other_outcome = (b[key]["success"], b[key]["failure_reason"])
                 print(f"{key}: {len(lines)} fields differ; outcome {outcome} vs {other_outcome}")
@@ -97,10 +115,10 @@ def main() -> int:
                 for line in shown[:8]:
                     print(f"    {line}")
         tables = [n for n in TABLES if (default / n).read_text() != (other / n).read_text()]
+        what = "in all" if args.strict else "beyond the planner's diagnostics"
         print(
-            f"{differing} of {len(a)} records differ, {beyond_plan} beyond the planner's "
-            f"diagnostics (action, outcome, trial measurements); tables differing: "
-            f"{tables or 'none'}"
+            f"{differing} of {len(a)} records differ, {beyond_plan} {what} (action, outcome, "
+            f"trial measurements); tables differing: {tables or 'none'}"
         )
         return 1 if beyond_plan or tables else 0
 

@@ -3,9 +3,10 @@
 OpenBLAS picks its kernels by CPU (SkylakeX, Haswell, Sandybridge, ...; ``OPENBLAS_CORETYPE``
 forces one), and they round differently. Perception, the PCA features, the GMM prior, MAP
 inference (TNC) and the oracle's sampling avoid BLAS (``grasp_type_bench._linalg``), so every
-planner's plan and diagnostics must have the same bits under the default kernel and another one
-(docs/performance.md, "BLAS kernels"). The child also reports a BLAS product, which must differ
-between the kernels: the comparison would prove nothing if the kernel had not changed.
+planner's plan and diagnostics, and MAP results from random starts, must have the same bits
+under the default kernel and another one (docs/performance.md, "BLAS kernels"). The child also
+reports a BLAS product, which must differ between the kernels: the comparison would prove
+nothing if the kernel had not changed.
 """
 
 from __future__ import annotations
@@ -53,6 +54,17 @@ for seed in (1, 2):
             plans[f"{seed}/{name}/{gtype.label}"] = bits(
                 {"action": plan.to_action(), "score": plan.score, **plan.diagnostics}
             )
+# MAP alone, from random starts: the plans above are on a 1e-4 grid, which hides most of an
+# optimiser's round-off (L-BFGS-B, whose BLAS calls round by kernel, ends elsewhere on nearly all)
+from grasp_type_bench.learning.inference import InferenceConfig, infer_type
+models = planners["type-aware"].models
+rng = np.random.default_rng(0)
+config = InferenceConfig(trust_position=0.03, trust_rotation=0.25)
+for i, model in enumerate([*models.type_models.values(), models.type_free] * 4):
+    o = rng.normal(size=15) * np.sqrt(models.pca.explained_variance)
+    spread = np.sqrt(np.diagonal(model.gmm_covariances[0]))
+    result = infer_type(model, o, model.gmm_means[0] + rng.normal(size=14) * spread, config)
+    plans[f"map/{i}"] = bits([result.theta, result.objective, result.n_iterations])
 a = np.random.default_rng(0).normal(size=(64, 64))
 print(json.dumps({
     "kernel": sorted({i.get("architecture") for i in threadpool_info()} - {None}),
@@ -88,6 +100,6 @@ def test_plans_do_not_depend_on_the_blas_kernel() -> None:
     default, forced = _run(None), _run(other)
     assert forced["kernel"] == [other]
     assert forced["blas_product"] != default["blas_product"]  # the kernels do round differently
-    assert len(default["plans"]) == 14
+    assert len(default["plans"]) == 14 + 12
     for key, plan in default["plans"].items():
         assert forced["plans"][key] == plan, key

@@ -45,8 +45,18 @@ def _solve(coretype: str | None) -> list:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def _other_kernel() -> str:
+    """Haswell, unless that is this CPU's own kernel (an AVX2 CPU without AVX-512): then
+    Sandybridge (AVX, no FMA), so that the comparison is against a kernel that rounds
+    differently."""
+    from threadpoolctl import threadpool_info
+
+    kernels = {i.get("architecture") for i in threadpool_info()}
+    return "Sandybridge" if "Haswell" in kernels else "Haswell"
+
+
 def test_ik_solutions_do_not_depend_on_the_blas_kernel() -> None:
-    default, haswell = _solve(None), _solve("Haswell")
+    default, other = _solve(None), _solve(_other_kernel())
     assert sum(ok for _, ok in default) >= 10  # reachable targets among them
-    assert default == haswell
+    assert default == other
     assert np.isfinite(np.frombuffer(bytes.fromhex(default[0][0]))).all()
