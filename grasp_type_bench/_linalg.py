@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["cholesky", "eigh3", "lower_inverse", "matmul"]
+__all__ = ["cholesky", "eigh3", "lower_inverse", "matmul", "norm", "runnable_blas_kernels"]
 
 FloatArray = NDArray[np.float64]
 #: Most products held at once by :func:`matmul` (32 MiB of float64).
@@ -69,6 +69,16 @@ def _products(x: FloatArray, y: FloatArray) -> FloatArray:
     # a C-ordered product array whatever the operands' memory order, so that numpy's reduction
     # (and with it the order of the additions) depends on the shapes only
     return np.asarray(np.multiply(x[..., :, :, None], y[..., None, :, :], order="C").sum(axis=-2))
+
+
+def norm(vector: ArrayLike) -> float:
+    """Euclidean norm of a vector (of all its entries) without BLAS.
+
+    Drop-in for ``numpy.linalg.norm(vector)``, which computes ``sqrt(x.dot(x))`` with BLAS's
+    ``ddot``: its kernels round differently even on three entries (SkylakeX against Haswell).
+    """
+    flat = np.asarray(vector, dtype=np.float64).ravel()
+    return float(np.sqrt(np.sum(flat * flat)))
 
 
 def eigh3(matrix: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -131,3 +141,28 @@ def lower_inverse(lower: ArrayLike) -> FloatArray:
         rhs[i] += 1.0
         inv[i] = rhs / mat[i, i]
     return inv
+
+
+#: OpenBLAS x86-64 kernels (``OPENBLAS_CORETYPE`` values) with the CPU flags each needs.
+_KERNEL_FLAGS: dict[str, tuple[str, ...]] = {
+    "SkylakeX": ("avx512f", "avx512dq", "avx512bw", "avx512vl"),
+    "Haswell": ("avx2", "fma"),
+    "Sandybridge": ("avx",),
+}
+
+
+def runnable_blas_kernels() -> list[str]:
+    """The OpenBLAS kernels (``OPENBLAS_CORETYPE`` values) this CPU can run, of SkylakeX,
+    Haswell and Sandybridge: what a check that results do not depend on the kernel compares.
+
+    Read from the CPU flags in ``/proc/cpuinfo`` (Linux, x86-64); where that is unreadable,
+    Sandybridge only (AVX, which every x86-64 CPU of the last decade has).
+    """
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as handle:
+            flags = next(
+                set(line.split(":", 1)[1].split()) for line in handle if line.startswith("flags")
+            )
+    except (OSError, StopIteration):
+        return ["Sandybridge"]
+    return [name for name, needs in _KERNEL_FLAGS.items() if all(f in flags for f in needs)]

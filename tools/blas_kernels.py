@@ -1,8 +1,8 @@
-"""Do results depend on the CPU's BLAS kernel? Run a reduced protocol under two kernels, compare.
+"""Do results depend on the CPU's BLAS kernel? Run a protocol under several kernels, compare.
 
 OpenBLAS picks its kernels by CPU (SkylakeX, Haswell, ...); ``OPENBLAS_CORETYPE`` forces one.
-This runs ``grasp-type-bench bench`` twice into a scratch directory, once with the default kernel
-and once with ``--coretype``, and prints every record field that differs (the ``blas``
+This runs ``grasp-type-bench bench`` into a scratch directory with the default kernel and then
+with each ``--coretype``, and prints every record field that differs (the ``blas``
 provenance field, which names the kernel, and measured durations are left out), then the
 differing table files. The planner's own values (``score`` and ``diagnostics.plan``:
 perception's box, MAP objectives, θ before its conversion to a plan) may differ in the last
@@ -11,8 +11,9 @@ measurements) must not. Exit status 1 when anything but planner diagnostics diff
 ``--strict``, when anything differs at all (planning is BLAS-free, so the planner's values must
 have the same bits too).
 
-``--coretype`` defaults to Haswell, or to Sandybridge where Haswell is the CPU's own kernel (an
-AVX2 CPU without AVX-512): the comparison needs a kernel that differs from the default.
+``--coretype`` (comma-separated) defaults to every kernel this CPU runs (SkylakeX, Haswell,
+Sandybridge; ``grasp_type_bench._linalg.runnable_blas_kernels``); the default run is made
+without ``OPENBLAS_CORETYPE``, so one of them is usually the default kernel itself.
 
     .venv/bin/python tools/blas_kernels.py --protocol smoke --objects builtin/mustard_bottle
 """
@@ -75,15 +76,6 @@ def _diff(a: Any, b: Any, path: str = "") -> list[str]:
     return [] if a == b else [f"{path}: {a!r} vs {b!r}"]
 
 
-def _other_kernel() -> str:
-    """Haswell, unless that is this CPU's default kernel; then Sandybridge (AVX, no FMA)."""
-    import numpy  # noqa: F401 (loads OpenBLAS)
-    from threadpoolctl import threadpool_info
-
-    kernels = {i.get("architecture") for i in threadpool_info()}
-    return "Sandybridge" if "Haswell" in kernels else "Haswell"
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--protocol", default="smoke")
@@ -95,32 +87,43 @@ def main() -> int:
         "--strict", action="store_true", help="planner values count as differences too"
     )
     args = parser.parse_args()
-    args.coretype = args.coretype or _other_kernel()
-    print(f"default kernel against OPENBLAS_CORETYPE={args.coretype}")
+    if not args.coretype:
+        from grasp_type_bench._linalg import runnable_blas_kernels
+
+        args.coretype = ",".join(runnable_blas_kernels())
     with tempfile.TemporaryDirectory() as tmp:
-        default, other = Path(tmp) / "default", Path(tmp) / args.coretype
+        default = Path(tmp) / "default"
         _bench(default, args, None)
-        _bench(other, args, args.coretype)
-        a, b = _records(default), _records(other)
-        differing = beyond_plan = 0
-        for key in sorted(a, key=str):
-            lines = _diff(a[key], b.get(key))
-            if lines:
-                differing += 1
-                beyond_plan += args.strict or any(not _planner_value(ln) for ln in lines)
-                outcome = (a[key]["success"], a[key]["failure_reason"])
-                other_outcome = (b[key]["success"], b[key]["failure_reason"])
-                print(f"{key}: {len(lines)} fields differ; outcome {outcome} vs {other_outcome}")
-                shown = [ln for ln in lines if not _planner_value(ln)] or lines
-                for line in shown[:8]:
-                    print(f"    {line}")
-        tables = [n for n in TABLES if (default / n).read_text() != (other / n).read_text()]
-        what = "in all" if args.strict else "beyond the planner's diagnostics"
-        print(
-            f"{differing} of {len(a)} records differ, {beyond_plan} {what} (action, outcome, "
-            f"trial measurements); tables differing: {tables or 'none'}"
-        )
-        return 1 if beyond_plan or tables else 0
+        status = 0
+        for coretype in args.coretype.split(","):
+            print(f"default kernel against OPENBLAS_CORETYPE={coretype}")
+            other = Path(tmp) / coretype
+            _bench(other, args, coretype)
+            status = max(status, _compare(args, default, other))
+    return status
+
+
+def _compare(args: argparse.Namespace, default: Path, other: Path) -> int:
+    a, b = _records(default), _records(other)
+    differing = beyond_plan = 0
+    for key in sorted(a, key=str):
+        lines = _diff(a[key], b.get(key))
+        if lines:
+            differing += 1
+            beyond_plan += args.strict or any(not _planner_value(ln) for ln in lines)
+            outcome = (a[key]["success"], a[key]["failure_reason"])
+            other_outcome = (b[key]["success"], b[key]["failure_reason"])
+            print(f"{key}: {len(lines)} fields differ; outcome {outcome} vs {other_outcome}")
+            shown = [ln for ln in lines if not _planner_value(ln)] or lines
+            for line in shown[:8]:
+                print(f"    {line}")
+    tables = [n for n in TABLES if (default / n).read_text() != (other / n).read_text()]
+    what = "in all" if args.strict else "beyond the planner's diagnostics"
+    print(
+        f"{differing} of {len(a)} records differ, {beyond_plan} {what} (action, outcome, "
+        f"trial measurements); tables differing: {tables or 'none'}"
+    )
+    return 1 if beyond_plan or tables else 0
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from grasp_type_bench._linalg import norm
 from grasp_type_bench.envs.actions import action_space, parse_action
 from grasp_type_bench.envs.config import camera_config, decomposition_params, trial_config
 from grasp_type_bench.envs.config import spawn_region as _spawn
@@ -360,7 +361,7 @@ class GraspTypeEnv(gym.Env[dict[str, np.ndarray], dict[str, Any]]):
             off = np.abs(pos[:2] - np.array(C.TABLE_CENTER_XY)) > half
             if pos[2] - C.TABLE_TOP_Z < -0.02 or off.any():
                 return f"it left the table (object at {np.round(pos, 3).tolist()} m)"
-            speed = float(np.linalg.norm(data.joint(C.OBJECT_JOINT).qvel[:3]))
+            speed = norm(data.joint(C.OBJECT_JOINT).qvel[:3])
             if speed <= SETTLED_SPEED:
                 mujoco.mj_forward(model, data)
                 return None

@@ -31,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from grasp_type_bench._linalg import norm
 from grasp_type_bench.envs.actions import PALM_POSITION_BOUNDS
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
@@ -96,8 +97,8 @@ class FlatGraspAction(gym.ActionWrapper):
         lo, hi = self.position_bounds
         position = lo + (a[1:4] + 1.0) / 2.0 * (hi - lo)
         quat = a[4:8]
-        norm = float(np.linalg.norm(quat))
-        quat = quat / norm if norm >= 1e-6 else np.array([1.0, 0.0, 0.0, 0.0])
+        length = norm(quat)
+        quat = quat / length if length >= 1e-6 else np.array([1.0, 0.0, 0.0, 0.0])
         low, high = C.PRESHAPE_LIMITS[:, 0], C.PRESHAPE_LIMITS[:, 1]
         preshape = low + (a[8:16] + 1.0) / 2.0 * (high - low)
         return {
@@ -113,7 +114,7 @@ class FlatGraspAction(gym.ActionWrapper):
         pose = np.asarray(action["palm_pose"], dtype=np.float64).reshape(7)
         preshape = np.asarray(action["preshape"], dtype=np.float64).reshape(8)
         lo, hi = self.position_bounds
-        quat = pose[3:] / np.linalg.norm(pose[3:])
+        quat = pose[3:] / norm(pose[3:])
         quat = quat if quat[0] >= 0 else -quat
         low, high = C.PRESHAPE_LIMITS[:, 0], C.PRESHAPE_LIMITS[:, 1]
         flat = np.concatenate(

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from grasp_type_bench._linalg import norm
 from grasp_type_bench.objects.cache import file_sha256  # re-exported: the one file hash
 from grasp_type_bench.objects.errors import MeshError
 
@@ -115,7 +116,7 @@ def open_share(mesh: trimesh.Trimesh) -> float:
     if area <= 0.0:
         return 1.0
     vector = (mesh.area_faces[:, None] * mesh.face_normals).sum(axis=0)
-    return float(np.linalg.norm(vector)) / area
+    return norm(vector) / area
 
 
 def check_mass(mesh: trimesh.Trimesh, mass: float, source: str) -> None:

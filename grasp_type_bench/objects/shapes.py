@@ -14,7 +14,7 @@ from itertools import pairwise
 import numpy as np
 import trimesh
 
-from grasp_type_bench._linalg import matmul
+from grasp_type_bench._linalg import matmul, norm
 
 __all__ = [
     "box",
@@ -163,7 +163,7 @@ def handle(
             # An elliptic arc: `reach` out along x, `half` along z, bar centred on the arc.
             centre = np.array([attach_x + reach * np.cos(a), 0.0, zc + half * np.sin(a)])
             normal = np.array([np.cos(a) / reach, 0.0, np.sin(a) / half])
-            normal /= np.linalg.norm(normal)
+            normal /= norm(normal)
             for dn in (-t, t):
                 for dy in (-w, w):
                     points.append(centre + dn * normal + np.array([0.0, dy, 0.0]))

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from grasp_type_bench._linalg import eigh3, matmul
+from grasp_type_bench._linalg import eigh3, matmul, norm
 from grasp_type_bench.perception.errors import PerceptionInputError
 
 __all__ = ["ObjectFrame", "OrientedBox", "object_frame", "oriented_box"]
@@ -158,10 +158,10 @@ def object_frame(points: np.ndarray, toward: np.ndarray) -> ObjectFrame:
     if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 3:
         raise PerceptionInputError(f"object_frame needs (N >= 3, 3) points, got {pts.shape}")
     ref = np.asarray(toward, dtype=np.float64)
-    norm = float(np.linalg.norm(ref)) if ref.shape == (3,) else 0.0
-    if not norm > 0 or not np.isfinite(norm):
+    length = norm(ref) if ref.shape == (3,) else 0.0
+    if not length > 0 or not np.isfinite(length):
         raise PerceptionInputError(f"toward must be a finite non-zero (3,) vector, got {toward!r}")
-    ref = ref / norm
+    ref = ref / length
     origin = pts.mean(axis=0)
     centred = pts - origin
     # scatter matrix and its eigenvectors without BLAS (the same bits on every CPU: _linalg)
@@ -171,7 +171,7 @@ def object_frame(points: np.ndarray, toward: np.ndarray) -> ObjectFrame:
     if matmul(np.cross(x, y), ref) < 0:
         y = -y
     z = np.cross(x, y)
-    z /= np.linalg.norm(z)
+    z /= norm(z)
     y = np.cross(z, x)  # re-orthogonalise to machine precision
     return ObjectFrame(origin, np.stack([x, y, z], axis=1))
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from grasp_type_bench._linalg import eigh3, matmul
+from grasp_type_bench._linalg import eigh3, matmul, norm
 from grasp_type_bench.perception.config import PerceptionConfig
 from grasp_type_bench.perception.errors import EmptySegmentationError, TablePlaneNotFoundError
 
@@ -124,7 +124,7 @@ def _ransac_sklearn(sample: FloatArray, config: PerceptionConfig) -> FloatArray 
         return None
     cx, cy = model.estimator_.coef_
     normal = np.array([-cx, -cy, 1.0])
-    scale = float(np.linalg.norm(normal))
+    scale = norm(normal)
     # z = cx x + cy y + c0  <=>  -cx x - cy y + z - c0 = 0
     return np.append(normal / scale, -float(model.estimator_.intercept_) / scale)
 

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from grasp_type_bench._linalg import eigh3, matmul
+from grasp_type_bench._linalg import eigh3, matmul, norm
 from grasp_type_bench.perception.errors import PerceptionInputError
 from grasp_type_bench.perception.frame import OrientedBox
 
@@ -26,10 +26,10 @@ FloatArray = NDArray[np.float64]
 def _plane_basis(normal: FloatArray, toward: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Two unit vectors spanning the plane, the first along ``toward`` where it can be."""
     first = toward - matmul(toward, normal) * normal
-    if np.linalg.norm(first) < 1e-9:
+    if norm(first) < 1e-9:
         helper = np.eye(3)[int(np.argmin(np.abs(normal)))]
         first = helper - matmul(helper, normal) * normal
-    first /= np.linalg.norm(first)
+    first /= norm(first)
     return first, np.cross(normal, first)
 
 
@@ -78,7 +78,7 @@ def table_aligned_box(
     plane = np.asarray(table_plane, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0:
         raise PerceptionInputError(f"table_aligned_box needs (N >= 1, 3) points, got {pts.shape}")
-    if plane.shape != (4,) or abs(np.linalg.norm(plane[:3]) - 1.0) > 1e-6 or plane[2] <= 0:
+    if plane.shape != (4,) or abs(norm(plane[:3]) - 1.0) > 1e-6 or plane[2] <= 0:
         raise PerceptionInputError(
             f"table_plane must be [a, b, c, d] with a unit normal pointing up, got {plane.tolist()}"
         )

@@ -16,6 +16,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from grasp_type_bench._linalg import norm
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.planners.errors import InvalidPlanError, UnsupportedGraspTypeError
 from grasp_type_bench.sim.constants import PRESHAPE_LIMITS
@@ -89,11 +90,11 @@ class GraspPlan:
         set_ = object.__setattr__  # frozen: normalise fields once, here
         set_(self, "grasp_type", parse_grasp_type(self.grasp_type))
         pose = _read_only(self.palm_pose, (7,), "palm_pose")
-        norm = float(np.linalg.norm(pose[3:]))
-        if abs(norm - 1.0) > QUAT_NORM_TOL:
+        length = norm(pose[3:])
+        if abs(length - 1.0) > QUAT_NORM_TOL:
             raise InvalidPlanError(
                 f"GraspPlan.palm_pose quaternion must be unit (|q| = 1 ± {QUAT_NORM_TOL}), "
-                f"got |q| = {norm!r} for q = {pose[3:].tolist()}"
+                f"got |q| = {length!r} for q = {pose[3:].tolist()}"
             )
         set_(self, "palm_pose", _on_grid(pose, unit_tail=True))
         preshape = _on_grid(_read_only(self.preshape, (8,), "preshape"))

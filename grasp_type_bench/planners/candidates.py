@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from grasp_type_bench._linalg import matmul
+from grasp_type_bench._linalg import matmul, norm
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.sim.constants import PRESHAPE_LIMITS
@@ -172,9 +172,9 @@ class CandidateConfig:
 
 def _frame(approach: np.ndarray, fingers: np.ndarray) -> np.ndarray:
     """Palm rotation (columns x = approach, y = thumb side, z = fingers)."""
-    x = approach / np.linalg.norm(approach)
+    x = approach / norm(approach)
     z = fingers - matmul(fingers, x) * x
-    z /= np.linalg.norm(z)
+    z /= norm(z)
     return np.stack([x, np.cross(z, x), z], axis=1)
 
 
@@ -223,7 +223,7 @@ def _grasp_point(
         if len(near):
             p = near[int(rng.integers(len(near)))].copy()
             inward = centre[:2] - p[:2]
-            dist = float(np.linalg.norm(inward))
+            dist = norm(inward)
             if dist > 1e-9:
                 p[:2] += inward / dist * min(inset, dist)
             return p

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from grasp_type_bench._linalg import matmul
+from grasp_type_bench._linalg import matmul, norm
 
 __all__ = [
     "BoxFace",
@@ -93,7 +93,7 @@ def box_faces(center: np.ndarray, rotation: np.ndarray, extents: np.ndarray) -> 
 
 def _facing(face: BoxFace, position: np.ndarray, cos_min: float) -> bool:
     to_pos = position - face.center
-    dist = float(np.linalg.norm(to_pos))
+    dist = norm(to_pos)
     return dist > 0.0 and float(matmul(face.normal, to_pos)) / dist > cos_min
 
 
@@ -191,6 +191,6 @@ def palm_rotation(face: BoxFace) -> np.ndarray:
         k = int(np.argmax(np.abs(face.edges[:, 2])))
         thumb = face.edges[k] * (1.0 if face.edges[k, 2] >= 0 else -1.0)
     thumb = thumb - matmul(thumb, approach) * approach  # exact orthogonality against round-off
-    thumb /= np.linalg.norm(thumb)
+    thumb /= norm(thumb)
     fingers = np.cross(approach, thumb)
     return np.stack([approach, thumb, fingers], axis=1)

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from grasp_type_bench._linalg import matmul
+from grasp_type_bench._linalg import matmul, norm
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.planners.base import GraspPlan, resolve_grasp_type
@@ -100,12 +100,12 @@ def _keep_above_table(
 ) -> np.ndarray:
     """Raise ``position`` along world z until it is ``clearance`` above the table plane [m]."""
     a, b, c, d = (float(v) for v in table_plane)
-    norm = float(np.linalg.norm([a, b, c]))
-    height = (a * position[0] + b * position[1] + c * position[2] + d) / norm
+    length = norm([a, b, c])
+    height = (a * position[0] + b * position[1] + c * position[2] + d) / length
     if height >= clearance or c <= 0.0:
         return position
     raised = position.copy()
-    raised[2] += (clearance - height) * norm / c  # moving along z changes the height by c/|n|
+    raised[2] += (clearance - height) * length / c  # moving along z changes the height by c/|n|
     return raised
 
 
@@ -246,7 +246,7 @@ class HeuristicPlanner:
         box, faces = self._faces(features, camera_position)
         if self.config.rule == "paper":
             cam = np.asarray(camera_position, dtype=np.float64)
-            face = min(faces, key=lambda f: float(np.linalg.norm(f.center - cam)))
+            face = min(faces, key=lambda f: norm(f.center - cam))
             return self._grasp(features, box, faces, face, gtype, self.config.plan_noise, start)
         return self._first_feasible(features, box, faces, gtype, start)
 
@@ -344,7 +344,7 @@ class HeuristicPlanner:
         robot = np.asarray(self.config.robot_position)
         to_robot = robot - np.asarray(box.center)
         to_robot[2] = 0.0
-        to_robot /= max(float(np.linalg.norm(to_robot)), 1e-9)
+        to_robot /= max(norm(to_robot), 1e-9)
         sides = sorted(
             (f for f in faces if not f.is_top), key=lambda f: -float(matmul(f.normal, to_robot))
         )
@@ -521,7 +521,7 @@ class HeuristicPlanner:
         quat = matrix_to_quat(rotation)  # w >= 0: one representative of q ~ -q
         return GraspPlan(
             grasp_type=gtype,
-            palm_pose=np.concatenate([position, quat / np.linalg.norm(quat)]),
+            palm_pose=np.concatenate([position, quat / norm(quat)]),
             preshape=np.clip(preshape, low, high),
             score=None,
             planning_time_s=time.perf_counter() - start,

@@ -26,6 +26,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from grasp_type_bench._linalg import norm
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.executor import GraspExecutor, TrialConfig
 from grasp_type_bench.sim.feasibility import Feasibility, FeasibilityChecker
@@ -170,7 +171,7 @@ class _Scene:
         self._placed = key
         half = np.maximum(0.5 * extents, 1e-3)
         self.model.geom_size[self._geom] = half
-        self.model.geom_rbound[self._geom] = float(np.linalg.norm(half))
+        self.model.geom_rbound[self._geom] = norm(half)
         self.model.geom_aabb[self._geom] = [0.0, 0.0, 0.0, *half]
         data = self.data
         mujoco.mj_resetData(self.model, data)

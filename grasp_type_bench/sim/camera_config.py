@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from grasp_type_bench._linalg import norm
 from grasp_type_bench.errors import ConfigError
 
 __all__ = ["CameraConfig"]
@@ -42,7 +43,7 @@ class CameraConfig:
             if len(value) != 3 or not all(math.isfinite(v) for v in value):
                 raise ConfigError(f"camera {name} must be 3 finite numbers [m], got {value!r}")
             object.__setattr__(self, name, value)
-        if np.linalg.norm(np.subtract(self.target, self.position)) < 1e-6:
+        if norm(np.subtract(self.target, self.position)) < 1e-6:
             raise ConfigError(f"camera target {self.target!r} equals its position")
         if not (16 <= self.width <= 4096 and 16 <= self.height <= 4096):
             raise ConfigError(
@@ -74,12 +75,12 @@ class CameraConfig:
     def rotation(self) -> np.ndarray:
         """(3, 3) camera-to-world rotation, OpenCV optical convention (x right, y down, z fwd)."""
         forward = np.subtract(self.target, self.position)
-        forward /= np.linalg.norm(forward)
+        forward /= norm(forward)
         up = np.array([0.0, 0.0, 1.0])
         right = np.cross(forward, up)
-        if np.linalg.norm(right) < 1e-6:  # looking straight down/up: pick world x as "up" in image
+        if norm(right) < 1e-6:  # looking straight down/up: pick world x as "up" in image
             right = np.cross(forward, np.array([1.0, 0.0, 0.0]))
-        right /= np.linalg.norm(right)
+        right /= norm(right)
         down = np.cross(forward, right)
         return np.stack([right, down, forward], axis=1)
 

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from grasp_type_bench._linalg import norm
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.collisions import RobotContact, RobotWorldContacts
@@ -432,7 +433,7 @@ class GraspExecutor:
         # lifted: high enough, off the table, and held by the hand through the hold (an object
         # falling past the hand is not lifted)
         lifted = rise >= cfg.success_rise and held and not self._object_table_contact(data)
-        slip = float(np.linalg.norm(self.object_in_palm(data) - in_palm_closed))
+        slip = norm(self.object_in_palm(data) - in_palm_closed)
         in_hand = bool(contacts) and slip < cfg.in_hand_slip
         if not lifted:
             reason = FailureReason.LIFT_FAILED

@@ -12,7 +12,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from grasp_type_bench._linalg import matmul
+from grasp_type_bench._linalg import matmul, norm
 from grasp_type_bench.sim import constants as C
 from grasp_type_bench.sim.executor import GraspExecutor
 from grasp_type_bench.sim.physics import DEFAULT_PHYSICS, PhysicsProtocol
@@ -40,14 +40,14 @@ SCRIPTED_PRESHAPE = np.array([0.0, 0.3, 0.0, 0.3, 0.0, 0.3, 1.396, 0.6])
 def palm_quat(approach: np.ndarray, thumb: np.ndarray) -> np.ndarray:
     """Quaternion (w, x, y, z) of a palm frame with +x = approach and +y = thumb direction."""
     x = np.asarray(approach, dtype=np.float64)
-    x = x / np.linalg.norm(x)
+    x = x / norm(x)
     y = np.asarray(thumb, dtype=np.float64)
-    y = y - x * np.dot(x, y)
-    y = y / np.linalg.norm(y)
+    y = y - x * np.sum(x * y)
+    y = y / norm(y)
     z = np.cross(x, y)
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.stack([x, y, z], axis=1).flatten())
-    return np.asarray(q / np.linalg.norm(q))
+    return np.asarray(q / norm(q))
 
 
 def side_grasp_pose(

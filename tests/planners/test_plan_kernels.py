@@ -16,6 +16,8 @@ import os
 import subprocess
 import sys
 
+from grasp_type_bench._linalg import runnable_blas_kernels
+
 _SCRIPT = r"""
 import hashlib, json
 import gymnasium as gym
@@ -42,12 +44,12 @@ planners = {
     "oracle": make_planner("oracle", k=2, candidates=24),
 }
 plans = {}
-for seed in (1, 2):
+for seed in range(1, 7):
     obs, info = env.reset(seed=seed)
     for name, planner in planners.items():
         for gtype in (GraspType.PRECISION, GraspType.POWER):
-            if name == "oracle" and gtype is GraspType.PRECISION:
-                continue  # one oracle plan per pose keeps the test short
+            if name == "oracle" and (gtype is GraspType.PRECISION or seed > 2):
+                continue  # two oracle plans keep the test short
             planner.reset(seed=seed)
             extra = {"privileged": info["privileged"]} if name == "oracle" else {}
             plan = planner.plan(obs, gtype, **extra)
@@ -65,20 +67,35 @@ for i, model in enumerate([*models.type_models.values(), models.type_free] * 4):
     spread = np.sqrt(np.diagonal(model.gmm_covariances[0]))
     result = infer_type(model, o, model.gmm_means[0] + rng.normal(size=14) * spread, config)
     plans[f"map/{i}"] = bits([result.theta, result.objective, result.n_iterations])
+# perception's box fits on synthetic clouds: their input-dependent round-off (a scanned
+# cylinder's box differed in the last bits under SkylakeX while numpy.linalg.norm, which calls
+# BLAS ddot, was used) shows on few real observations
+from grasp_type_bench.perception.frame import object_frame, oriented_box
+from grasp_type_bench.perception.table_box import table_aligned_box
+rng = np.random.default_rng(3)
+for i in range(40):
+    angle, z = rng.uniform(0, 2 * np.pi, 600), rng.uniform(0.0, 0.2, 600)
+    cloud = np.stack([0.04 * np.cos(angle), 0.04 * np.sin(angle), z], axis=1)
+    cloud = cloud + rng.normal(0.0, 1e-3, cloud.shape) + [0.6, 0.0, 0.75]
+    tilt = np.array([*rng.normal(0.0, 0.01, 2), 1.0])
+    plane = np.append(tilt / np.sqrt(np.sum(tilt * tilt)), -0.75)
+    toward = rng.normal(size=3)
+    box = table_aligned_box(cloud, plane, toward)
+    frame = object_frame(cloud, toward)
+    fitted = oriented_box(cloud, frame)
+    fits = [box.center, box.extents, box.rotation, fitted.center, fitted.rotation]
+    plans[f"box/{i}"] = bits(fits)
+# BLAS products the kernels round differently: a matrix product (Sandybridge against Haswell)
+# and dot products of short vectors, as numpy.linalg.norm computes them (SkylakeX)
 a = np.random.default_rng(0).normal(size=(64, 64))
+b = np.random.default_rng(1).normal(size=(2000, 3))
+probe = np.concatenate([(a @ a).ravel(), [np.linalg.norm(v) for v in b]])
 print(json.dumps({
     "kernel": sorted({i.get("architecture") for i in threadpool_info()} - {None}),
-    "blas_product": hashlib.sha256((a @ a).tobytes()).hexdigest(),
+    "blas_product": hashlib.sha256(probe.tobytes()).hexdigest(),
     "plans": plans,
 }))
 """
-
-
-def _default_kernel() -> str:
-    import numpy  # noqa: F401 (loads OpenBLAS)
-    from threadpoolctl import threadpool_info
-
-    return str(next(i.get("architecture") for i in threadpool_info() if i.get("architecture")))
 
 
 def _run(coretype: str | None) -> dict:
@@ -94,12 +111,15 @@ def _run(coretype: str | None) -> dict:
 
 
 def test_plans_do_not_depend_on_the_blas_kernel() -> None:
-    # Haswell (the issue's kernel) unless it is this CPU's own; then Sandybridge (AVX, no FMA),
-    # which any CPU that runs Haswell's kernels also runs
-    other = "Haswell" if _default_kernel() != "Haswell" else "Sandybridge"
-    default, forced = _run(None), _run(other)
-    assert forced["kernel"] == [other]
-    assert forced["blas_product"] != default["blas_product"]  # the kernels do round differently
-    assert len(default["plans"]) == 14 + 12
-    for key, plan in default["plans"].items():
-        assert forced["plans"][key] == plan, key
+    # every other kernel this CPU runs (SkylakeX, Haswell, Sandybridge): they round differently,
+    # even in a 3-entry dot product (SkylakeX against Haswell)
+    default = _run(None)  # the kernel OpenBLAS chooses for this CPU
+    others = [k for k in runnable_blas_kernels() if k not in default["kernel"]]
+    assert others, f"this CPU runs no OpenBLAS kernel other than {default['kernel']}"
+    assert len(default["plans"]) == 6 * 6 + 2 + 12 + 40
+    for other in others:
+        forced = _run(other)
+        assert forced["kernel"] == [other]
+        assert forced["blas_product"] != default["blas_product"], other  # it rounds differently
+        for key, plan in default["plans"].items():
+            assert forced["plans"][key] == plan, (other, key)

@@ -15,6 +15,8 @@ import sys
 
 import numpy as np
 
+from grasp_type_bench._linalg import runnable_blas_kernels
+
 _SCRIPT = r"""
 import json, sys
 import numpy as np
@@ -45,18 +47,10 @@ def _solve(coretype: str | None) -> list:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def _other_kernel() -> str:
-    """Haswell, unless that is this CPU's own kernel (an AVX2 CPU without AVX-512): then
-    Sandybridge (AVX, no FMA), so that the comparison is against a kernel that rounds
-    differently."""
-    from threadpoolctl import threadpool_info
-
-    kernels = {i.get("architecture") for i in threadpool_info()}
-    return "Sandybridge" if "Haswell" in kernels else "Haswell"
-
-
 def test_ik_solutions_do_not_depend_on_the_blas_kernel() -> None:
-    default, other = _solve(None), _solve(_other_kernel())
+    default = _solve(None)
     assert sum(ok for _, ok in default) >= 10  # reachable targets among them
-    assert default == other
     assert np.isfinite(np.frombuffer(bytes.fromhex(default[0][0]))).all()
+    # every kernel this CPU runs (the default one among them, which changes nothing)
+    for kernel in runnable_blas_kernels():
+        assert _solve(kernel) == default, kernel
