@@ -112,7 +112,8 @@ def _bar(
         ax.bar(x, height, width, color=color, hatch=hatch, edgecolor="0.2", linewidth=0.5)
         drawn = ci and value.n >= MIN_N_FOR_CI
         if label:  # the value, so a 0 % bar reads 0, not missing; at the foot of a tall bar
-            text = f"{height:.0f}" if drawn else f"{height:.0f}\nn={value.n}"
+            # one decimal, as in the tables (":.0f" rounds 42.5 to 42 and 67.5 to 68)
+            text = f"{height:.1f}" if drawn else f"{height:.1f}\nn={value.n}"
             y = 1.0 if height >= 15 else (100 * high if drawn else height) + 1.5
             ax.text(x, y, text, ha="center", va="bottom", fontsize=label, color="0.1",
                     linespacing=0.9, bbox={"boxstyle": "square,pad=0.1", "facecolor": "white",
