@@ -9,8 +9,11 @@ MAP inference and express the result back in the world frame.
 
 from __future__ import annotations
 
+import hashlib
 import time
-from collections.abc import Mapping
+from collections import OrderedDict
+from collections.abc import Callable, Mapping
+from functools import partial
 from itertools import zip_longest
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -111,6 +114,57 @@ def _result_summary(result: InferenceResult) -> dict[str, Any]:
     }
 
 
+class _Memo:
+    """The last few results of a pure computation, by key (least recently used dropped first).
+
+    A benchmark plans each (object, pose) once per requested type, with the same observation:
+    perception, the heuristic's feasible starts (noise-free) and a MAP run from the same start
+    give the same result every time, so the second type reuses the first's."""
+
+    def __init__(self, size: int) -> None:
+        self._size = size
+        self._entries: OrderedDict[Any, tuple[bool, Any]] = OrderedDict()
+
+    def get(
+        self,
+        key: Any,
+        compute: Callable[[], Any],
+        remember: tuple[type[Exception], ...] = (),
+    ) -> Any:
+        """``compute()``'s result for ``key``, computed on the first call only; an exception of
+        a ``remember`` type is remembered too and raised again on every later call (a
+        start-less observation stays start-less), any other propagates unremembered."""
+        entry = self._entries.get(key)
+        if entry is None:
+            try:
+                entry = (True, compute())
+            except remember as exc:
+                entry = (False, exc)
+            self._entries[key] = entry
+            if len(self._entries) > self._size:
+                self._entries.popitem(last=False)
+        else:
+            self._entries.move_to_end(key)
+        ok, value = entry
+        if not ok:
+            raise value
+        return value
+
+    def clear(self) -> None:
+        self._entries.clear()
+
+
+def _observation_key(observation: Mapping[str, np.ndarray]) -> bytes:
+    """Digest of what perception reads (depth, intrinsics, camera pose): equal observations,
+    equal keys, whatever the arrays' identity."""
+    digest = hashlib.blake2b(digest_size=16)
+    for name in _OBS_KEYS:
+        value = np.ascontiguousarray(observation[name])
+        digest.update(f"{name}{value.dtype.str}{value.shape}".encode())
+        digest.update(value.tobytes())
+    return digest.digest()
+
+
 class _LearnedPlanner:
     """Shared machinery: model loading, perception, heuristic initialisation, MAP inference."""
 
@@ -175,6 +229,8 @@ class _LearnedPlanner:
         rule = {"rule": "paper"} if paper else {}
         options = {"plan_noise": False, **rule, **dict(heuristic or {})}
         self._heuristic = HeuristicPlanner(seed=seed, **options)
+        #: feasible starts and MAP runs of the last observations (see _Memo)
+        self._memo = _Memo(64)
 
     @classmethod
     def validate_kwargs(cls, **kwargs: Any) -> None:
@@ -208,6 +264,7 @@ class _LearnedPlanner:
         """Plan for the env that executes the plans: its arm and trial settings decide the
         feasibility checks (as :meth:`HeuristicPlanner.bind_env`)."""
         self._heuristic.bind_env(execution)
+        self._memo.clear()  # the starts depend on the env's arm and trial settings
 
     def check_env_protocol(self, protocol: Mapping[str, Any]) -> None:
         """Refuse an env whose execution settings differ from the training data's.
@@ -247,11 +304,20 @@ class _LearnedPlanner:
             raise ConfigError(
                 f"planner {self.name!r}: observation lacks {missing}; it needs {list(_OBS_KEYS)}"
             )
-        feats = self._heuristic.features(observation)
-        assert self.models.pca is not None  # checked at construction
-        o = np.asarray(self.models.pca.transform(feats.grid), dtype=np.float64)
-        camera = np.asarray(observation["camera_pose"], dtype=np.float64)[:3, 3]
-        return feats, o, camera
+
+        def compute() -> tuple[Any, np.ndarray, np.ndarray]:
+            feats = self._heuristic.features(observation)
+            assert self.models.pca is not None  # checked at construction
+            o = np.asarray(self.models.pca.transform(feats.grid), dtype=np.float64)
+            camera = np.asarray(observation["camera_pose"], dtype=np.float64)[:3, 3]
+            return feats, o, camera
+
+        # one Features object per observation (perception hands out fresh copies), which the
+        # starts' key then identifies
+        from grasp_type_bench.perception.errors import SegmentationError
+
+        key = ("perceive", _observation_key(observation))
+        return self._memo.get(key, compute, remember=(SegmentationError,))
 
     def _initial_theta(
         self, feats: Any, camera: np.ndarray, grasp_type: GraspType
@@ -286,7 +352,7 @@ class _LearnedPlanner:
             errors = []
             for t in order:
                 try:
-                    found.append(self._heuristic.feasible_plans(feats, camera, per_type, t))
+                    found.append(self._feasible_starts(feats, camera, per_type, t))
                 except NoFeasiblePlanError as exc:
                     found.append([])
                     errors.append(exc)
@@ -309,6 +375,25 @@ class _LearnedPlanner:
         ]
         return thetas, [str(p.diagnostics.get("face", "")) for p in plans]
 
+    def _feasible_starts(
+        self, feats: Any, camera: np.ndarray, n: int, grasp_type: GraspType
+    ) -> list[GraspPlan]:
+        """The heuristic's first ``n`` feasible grasps of a type, remembered per perception
+        result when they are noise-free (the default), so the other requested type of the same
+        observation reuses them."""
+
+        def compute() -> list[GraspPlan]:
+            return self._heuristic.feasible_plans(feats, camera, n, grasp_type)
+
+        if self._heuristic.config.plan_noise:
+            return compute()  # drawn from the seeded generator: never reused
+        # Features compare by identity (perception returns the same object for the same
+        # observation) and the key holds it, so its id is never reused while remembered
+        key = ("starts", feats, np.asarray(camera, dtype=np.float64).tobytes(), n, grasp_type)
+        from grasp_type_bench.planners.errors import NoFeasiblePlanError
+
+        return list(self._memo.get(key, compute, remember=(NoFeasiblePlanError,)))
+
     def _optimise(
         self, model: Any, o: np.ndarray, thetas: list[np.ndarray], feats: Any, gtype: GraspType
     ) -> tuple[InferenceResult, dict[str, Any]]:
@@ -328,7 +413,11 @@ class _LearnedPlanner:
         trace = []
         for theta0 in thetas:
             lam = self.inference.prior_weight
-            result = replace(infer_type(model, o, theta0, self.inference), grasp_type=gtype)
+            # the same model, features and start give the same MAP result (the type-free model
+            # runs from the same starts for both requested types)
+            key = ("map", model, o.tobytes(), np.asarray(theta0, dtype=np.float64).tobytes())
+            found = self._memo.get(key, partial(infer_type, model, o, theta0, self.inference))
+            result = replace(found, grasp_type=gtype)
             result = _evaluated_at(model, o, result, _map_grid(result.theta), lam)
             pulled = 0.0
             if self.mode == "feasible":

@@ -158,3 +158,37 @@ def test_bad_requests(observation, model_files) -> None:
         planner.plan(observation, grasp_type="lateral")
     with pytest.raises(ConfigError, match=r"observation lacks \['depth'\]"):
         planner.plan({k: v for k, v in observation.items() if k != "depth"})
+
+
+@pytest.mark.parametrize("name", ["type-aware", "type-free"])
+def test_the_other_type_of_an_observation_reuses_its_starts_and_plans_as_a_fresh_planner(
+    observation, model_files, name
+) -> None:
+    # the benchmark asks for both types on each observation: the noise-free feasible starts and
+    # the MAP runs of the first are remembered (learning/planner.py, _Memo), never changing a bit
+    kwargs = {"model_path": str(model_files["grids"])}
+    warm = make_planner(name, **kwargs)
+    calls = []
+    feasible_plans = warm._heuristic.feasible_plans
+
+    def counted(*args, **kw):
+        calls.append(args[3] if len(args) > 3 else kw.get("grasp_type"))
+        return feasible_plans(*args, **kw)
+
+    warm._heuristic.feasible_plans = counted
+    warm.plan(observation, grasp_type=GraspType.PRECISION)
+    first = len(calls)
+    assert first >= 1
+    copy = {k: np.array(v, copy=True) for k, v in observation.items()}  # equal, not the same
+    again = warm.plan(copy, grasp_type=GraspType.POWER)
+    fresh = make_planner(name, **kwargs).plan(observation, grasp_type=GraspType.POWER)
+    assert len(calls) == first  # the starts were reused
+    np.testing.assert_array_equal(again.palm_pose, fresh.palm_pose)
+    np.testing.assert_array_equal(again.preshape, fresh.preshape)
+    assert again.score == fresh.score
+    assert json.dumps(dict(again.diagnostics), sort_keys=True) == json.dumps(
+        dict(fresh.diagnostics), sort_keys=True
+    )
+    warm.bind_env({"arm": False})  # another env: other feasible starts, nothing reused
+    warm.plan(observation, grasp_type=GraspType.POWER)
+    assert len(calls) > first
