@@ -77,7 +77,9 @@ class OraclePlanner:
     """Best of ``k`` simulated candidates on the true object (privileged; module docstring).
 
     Args:
-        k: Largest number of feasible candidates simulated per plan.
+        k: Largest number of feasible candidates simulated per plan (at most half of them from
+            the first stage). A trial stops at its first success, so a larger k only adds
+            simulations to the trials that would fail.
         candidates: Candidates sampled per stage (feasible or not).
         object_clearance: Smallest hand-object distance at the grasp pose [m].
         table_clearance: Smallest palm-table distance at the grasp pose [m]
@@ -94,7 +96,9 @@ class OraclePlanner:
     """
 
     name = "oracle"
-    version = "1.0.0"
+    #: 1.1.0: k = 48 (was 12): on paper-resting power 85.0 -> 92.5 %; only trials that failed
+    #: change (the first success is returned, the sampling does not depend on k)
+    version = "1.1.0"
     #: Needs the trial's ground truth (the benchmark passes it only to such planners).
     privileged = True
     supported_types: tuple[GraspType, ...] = (GraspType.PRECISION, GraspType.POWER)
@@ -102,7 +106,7 @@ class OraclePlanner:
     def __init__(
         self,
         *,
-        k: int = 12,
+        k: int = 48,
         candidates: int = 128,
         object_clearance: float = 0.0,
         table_clearance: float = 0.005,

@@ -36,7 +36,7 @@ PINNED = {
     ("heuristic", "precision", PLANE): ("no_feasible_plan", "none", False, False),
     ("oracle", "power", MUSTARD): ("none", "power", True, True),
     ("oracle", "precision", MUSTARD): ("none", "precision", True, True),
-    ("oracle", "power", LEGO): ("no_contact", "none", False, False),
+    ("oracle", "power", LEGO): ("none", "power", True, True),  # k = 48 since oracle 1.1.0
     ("oracle", "precision", LEGO): ("none", "precision", True, True),
     ("oracle", "power", PLANE): ("none", "power", True, True),
     # lifted with a fingertip pinch, but it slid more than 3 cm in the hand: still a success
