@@ -17,7 +17,6 @@ rotations, 14-D configurations, one 8000-voxel projection), not for speed on lar
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -94,6 +93,9 @@ def eigh3(matrix: ArrayLike) -> tuple[FloatArray, FloatArray]:
         eigenvectors as columns (``vectors[:, i]`` belongs to ``values[i]``); each vector's
         sign is arbitrary, as numpy's.
     """
+    import mujoco  # here, not at the top: the CLI's parser imports this module (through
+    # planners.base), and must not pay for MuJoCo
+
     mat = np.ascontiguousarray(matrix, dtype=np.float64)
     if mat.shape != (3, 3):
         raise ValueError(f"eigh3 needs a (3, 3) matrix; got {mat.shape}")
@@ -112,6 +114,8 @@ def cholesky(matrix: ArrayLike) -> FloatArray:
     Raises:
         ValueError: The matrix is not square or not positive definite (rank below n).
     """
+    import mujoco
+
     mat = np.array(matrix, dtype=np.float64, order="C")
     if mat.ndim != 2 or mat.shape[0] != mat.shape[1]:
         raise ValueError(f"cholesky needs a square matrix; got {mat.shape}")
