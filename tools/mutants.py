@@ -311,8 +311,8 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant(
         "R3",
         "perception/segmentation.py",
-        "above = ws_points @ plane[:3] + plane[3] > config.min_height",
-        "above = ws_points @ plane[:3] + plane[3] > 0.0",
+        "above = matmul(ws_points, plane[:3]) + plane[3] > config.min_height",
+        "above = matmul(ws_points, plane[:3]) + plane[3] > 0.0",
         (SEGMENT,),
         "object = every point above the plane",
     ),
@@ -352,8 +352,8 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant(
         "M5",
         "learning/models.py",
-        "grad = -(resp @ (prec_chol @ y[:, :, None])[:, :, 0])",
-        "grad = -(resp @ y)",
+        "grad = -matmul(resp, matmul(prec_chol, y[:, :, None])[:, :, 0])",
+        "grad = -matmul(resp, y)",
         (INFER,),
         "prior gradient without the precision factor",
     ),
@@ -442,6 +442,37 @@ MUTANTS: tuple[Mutant, ...] = (
             "test_the_quick_clearance_answer_agrees_with_the_distances",
         ),
         "the quick clearance answer ignores the object",
+    ),
+    # ---- BLAS-free arithmetic and the learned planners' memo
+    Mutant(
+        "K1",
+        "_linalg.py",
+        "    return float(np.sqrt(np.sum(flat * flat)))",
+        "    return float(np.linalg.norm(flat))",
+        ("tests/planners/test_plan_kernels.py",),
+        "vector norms through BLAS ddot again (SkylakeX and Haswell round differently)",
+    ),
+    Mutant(
+        "K2",
+        "learning/planner.py",
+        'key = ("starts", feats, np.asarray(camera, dtype=np.float64).tobytes(), n, grasp_type)',
+        'key = ("starts", feats, np.asarray(camera, dtype=np.float64).tobytes(), n)',
+        (
+            "tests/learning/test_learning_planner.py::"
+            "test_the_other_type_of_an_observation_reuses_its_starts_and_plans_as_a_fresh_planner",
+        ),
+        "the remembered feasible starts of one grasp type are reused for the other",
+    ),
+    Mutant(
+        "K3",
+        "learning/planner.py",
+        "        self._memo.clear()  # the starts depend on the env's arm and trial settings",
+        "        pass",
+        (
+            "tests/learning/test_learning_planner.py::"
+            "test_the_other_type_of_an_observation_reuses_its_starts_and_plans_as_a_fresh_planner",
+        ),
+        "starts remembered for one env are reused after binding another",
     ),
 )
 
@@ -536,6 +567,9 @@ def main(argv: list[str] | None = None) -> int:
         "--timeout", type=float, default=300.0, help="seconds per mutant's test run (300)"
     )
     args = parser.parse_args(argv)
+    repeated = sorted({m.id for m in MUTANTS if [n.id for n in MUTANTS].count(m.id) > 1})
+    if repeated:
+        parser.error(f"mutant ids {repeated} are used more than once")
     mutants = list(MUTANTS)
     if args.only:
         wanted = args.only.split(",")
