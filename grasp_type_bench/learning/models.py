@@ -12,17 +12,21 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-from sklearn.linear_model import LogisticRegression
-from sklearn.mixture import GaussianMixture
 
 from grasp_type_bench._linalg import cholesky, lower_inverse, matmul
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.learning.dataset import FEATURE_DIM, THETA_DIM
 from grasp_type_bench.learning.errors import DatasetError
+
+if TYPE_CHECKING:
+    # scikit-learn fits the models and rebuilds its objects from them; planning needs neither,
+    # so it is imported where it is used (300 ms a benchmark worker does not pay)
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.mixture import GaussianMixture
 
 __all__ = ["GraspModelConfig", "TypeGraspModel", "make_classifier"]
 
@@ -99,6 +103,8 @@ class GraspModelConfig:
 def make_classifier(config: GraspModelConfig) -> Any:
     """An unfitted success classifier with the configured hyper-parameters: a logistic
     regression, behind a standard scaler when ``config.standardize``."""
+    from sklearn.linear_model import LogisticRegression
+
     clf = LogisticRegression(C=config.C, max_iter=config.max_iter)
     if config.standardize:
         from sklearn.pipeline import make_pipeline
@@ -236,6 +242,8 @@ class TypeGraspModel:
                 f"the GMM prior needs at least n_components = {config.n_components} grasps; "
                 f"got {prior_rows.shape[0]}"
             )
+        from sklearn.mixture import GaussianMixture
+
         gmm = GaussianMixture(
             n_components=config.n_components,
             covariance_type="full",
@@ -260,6 +268,8 @@ class TypeGraspModel:
     # -- rebuilt scikit-learn objects --------------------------------------------------------------
     def classifier(self) -> LogisticRegression:
         """A fitted :class:`LogisticRegression` rebuilt from the stored weights."""
+        from sklearn.linear_model import LogisticRegression
+
         clf = LogisticRegression()
         clf.coef_ = self.coef[None, :].copy()
         clf.intercept_ = np.array([self.intercept])
@@ -270,6 +280,8 @@ class TypeGraspModel:
 
     def prior(self) -> GaussianMixture:
         """A fitted :class:`GaussianMixture` rebuilt from the stored parameters."""
+        from sklearn.mixture import GaussianMixture
+
         gmm = GaussianMixture(n_components=self.n_components, covariance_type="full")
         gmm.weights_ = self.gmm_weights.copy()
         gmm.means_ = self.gmm_means.copy()
