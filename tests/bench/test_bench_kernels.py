@@ -20,7 +20,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-
 from grasp_type_bench._linalg import runnable_blas_kernels
 
 _TOOL = Path(__file__).resolve().parents[2] / "tools" / "blas_kernels.py"
