@@ -2,8 +2,9 @@
 judgment, with their outcomes pinned: the feasible heuristic and the privileged oracle (lifts,
 slips, ``lift_failed``, ``no_contact``, ``no_feasible_plan``), and a test planner whose plans
 fail in every remaining way (``unreachable``, ``pregrasp_collision``, ``approach_collision``,
-``wrong_type``, ``planning_failed``). The learned planners' outcomes follow their bundled
-models and are not pinned here."""
+``wrong_type``, ``planning_failed``, ``segmentation_failed``). ``sim_unstable`` has no plan that
+produces it (the executor's own tests construct it: ``tests/sim/test_judgment.py``). The learned
+planners' outcomes follow their bundled models and are not pinned here."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ import pytest
 from grasp_type_bench.bench.protocol import get_protocol
 from grasp_type_bench.bench.records import TrialRecord
 from grasp_type_bench.bench.runner import run_benchmark
+from grasp_type_bench.errors import SegmentationError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.planners.base import GraspPlan
 from grasp_type_bench.planners.errors import PlannerInputError
@@ -124,6 +126,8 @@ class FailurePlanner:
         elif kind == (LEGO, "precision"):  # the pre-grasp in the table
             pose = np.concatenate([[centre[0] - 0.15, centre[1], TABLE_TOP_Z + 0.03], side])
             preshape = SCRIPTED_PRESHAPE
+        elif kind == (PLANE, "precision"):  # what perception raises when it finds no object
+            raise SegmentationError(f"smoke-failures segments nothing for {kind}")
         else:
             raise PlannerInputError(f"smoke-failures plans nothing for {kind}")
         return GraspPlan(grasp_type=grasp_type, palm_pose=pose, preshape=preshape)
@@ -136,7 +140,7 @@ FAILURES = {
     ("power", LEGO): ("unreachable", "none", False),
     ("precision", LEGO): ("pregrasp_collision", "none", False),
     ("power", PLANE): ("planning_failed", "none", False),
-    ("precision", PLANE): ("planning_failed", "none", False),
+    ("precision", PLANE): ("segmentation_failed", "none", False),
 }
 
 
