@@ -80,9 +80,15 @@ def _get_env(protocol: BenchmarkProtocol, object_id: str, privileged: bool = Fal
 
 
 def warm_up() -> None:
-    """Import what a first trial needs (the planner registry with its built-in planners), so
-    that a worker does it while the parent is still preparing the run."""
+    """Import what every first trial needs (the planner registry with its built-in planners,
+    the object loader with trimesh, perception with scipy.spatial), so that a worker does it
+    while the parent is still preparing the run."""
+    import importlib
+
     from grasp_type_bench.planners import available_planners
+
+    for module in ("grasp_type_bench.objects.loader", "grasp_type_bench.perception"):
+        importlib.import_module(module)
 
     available_planners()
 
