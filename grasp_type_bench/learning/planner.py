@@ -169,8 +169,9 @@ class _LearnedPlanner:
     """Shared machinery: model loading, perception, heuristic initialisation, MAP inference."""
 
     name = ""
-    #: 1.1.0: MAP with TNC (BLAS-free) instead of L-BFGS-B by default
-    version = "1.1.0"
+    #: 1.1.0: MAP with TNC (BLAS-free) instead of L-BFGS-B by default; 1.2.0: 8 starts screened
+    #: by predicted success, the best 2 optimised (was 4 starts, all optimised)
+    version = "1.2.0"
     supported_types: tuple[GraspType, ...] = (GraspType.PRECISION, GraspType.POWER)
 
     def __init__(
@@ -184,11 +185,12 @@ class _LearnedPlanner:
         seed: int | None = None,
         check_protocol: bool = True,
         mode: str = "feasible",
-        restarts: int = 4,
+        restarts: int = 8,
         trust_position: float | None = 0.03,
         trust_rotation: float | None = 0.25,
         select: str = "probability",
         optimizer: str = "tnc",
+        optimise: int | None = 2,
     ) -> None:
         from grasp_type_bench.learning.inference import InferenceConfig
         from grasp_type_bench.learning.serialization import load_models
@@ -212,6 +214,13 @@ class _LearnedPlanner:
             raise ConfigError(
                 f"planner {self.name!r}: select {select!r} unknown; valid: {list(SELECT_RULES)}"
             )
+        if optimise is not None and (
+            isinstance(optimise, bool) or not isinstance(optimise, int) or optimise < 1
+        ):
+            raise ConfigError(
+                f"planner {self.name!r}: optimise must be None or an integer >= 1, got {optimise!r}"
+            )
+        self.optimise = optimise
         self.mode = mode
         self.select = select
         self.restarts = 1 if mode == "paper" else restarts
@@ -411,6 +420,12 @@ class _LearnedPlanner:
 
         best: InferenceResult | None = None
         trace = []
+        if self.optimise is not None and len(thetas) > self.optimise:
+            # screen the starts by the model's predicted success there; optimise the best few
+            # (ties: the earlier start), in their original order
+            probability = [float(model.success_probability(o, theta)) for theta in thetas]
+            ranked = sorted(range(len(thetas)), key=lambda i: (-probability[i], i))
+            thetas = [thetas[i] for i in sorted(ranked[: self.optimise])]
         for theta0 in thetas:
             lam = self.inference.prior_weight
             # the same model, features and start give the same MAP result (the type-free model
@@ -501,13 +516,17 @@ class TypeAwarePlanner(_LearnedPlanner):
             the heuristic's literal grasp on the face closest to the camera; unbounded palm; no
             check).
         restarts: Starting grasps (mode "feasible"): the feasible heuristic's first grasps of
-            each type, interleaved, the requested type's first.
+            each type, interleaved, the requested type's first (default 8).
         trust_position: Trust-region radius of the palm position [m] (None: unbounded).
         trust_rotation: Trust-region radius of each palm orientation angle [rad].
         select: How one result is chosen among the starts' (:data:`SELECT_RULES`).
         optimizer: MAP's optimiser: ``"tnc"`` (default; BLAS-free, so a plan has the same bits
             on every CPU) or ``"lbfgsb"`` (the paper's L-BFGS-B;
             :mod:`grasp_type_bench.learning.inference`).
+        optimise: How many of the starts MAP runs from (mode "feasible"): the ``optimise`` with
+            the highest predicted success at the start (ties: the earlier); None: every start.
+            Default 2 of 8: on 38 YCB objects outside the test set the same successes as
+            optimising all 8, at a third of the MAP runs (docs/learning.md, "Planners").
 
     Raises:
         ModelNotFoundError: No model file. ModelFileError / ProtocolMismatchError: unusable model.
@@ -558,8 +577,8 @@ class TypeFreePlanner(_LearnedPlanner):
 
     Args:
         model_path, protocol_hash, prior_weight, max_iterations, heuristic, seed,
-            check_protocol, mode, restarts, trust_position, trust_rotation, select, optimizer: As
-            for
+            check_protocol, mode, restarts, trust_position, trust_rotation, select, optimizer,
+            optimise: As for
             :class:`TypeAwarePlanner` (the same inference budget).
         default_type: Type executed when ``plan`` is given none.
         init_type: Type whose heuristic grasp (standoff) initialises inference.
@@ -580,11 +599,12 @@ class TypeFreePlanner(_LearnedPlanner):
         init_type: str = "precision",
         check_protocol: bool = True,
         mode: str = "feasible",
-        restarts: int = 4,
+        restarts: int = 8,
         trust_position: float | None = 0.03,
         trust_rotation: float | None = 0.25,
         select: str = "probability",
         optimizer: str = "tnc",
+        optimise: int | None = 2,
     ) -> None:
         super().__init__(
             model_path=model_path,
@@ -600,6 +620,7 @@ class TypeFreePlanner(_LearnedPlanner):
             trust_rotation=trust_rotation,
             select=select,
             optimizer=optimizer,
+            optimise=optimise,
         )
         self.default_type = parse_grasp_type(default_type)
         self.init_type = parse_grasp_type(init_type)

@@ -125,7 +125,11 @@ def test_feasible_mode_chooses_among_its_starts_by_the_select_rule(
     observation, model_files, select
 ) -> None:
     planner = make_planner(
-        "type-aware", model_path=str(model_files["grids"]), restarts=4, select=select
+        "type-aware",
+        model_path=str(model_files["grids"]),
+        restarts=4,
+        select=select,
+        optimise=None,
     )
     plan = planner.plan(observation, grasp_type=GraspType.POWER)
     starts = plan.diagnostics["starts"]["power"]["starts"]
@@ -192,3 +196,23 @@ def test_the_other_type_of_an_observation_reuses_its_starts_and_plans_as_a_fresh
     warm.bind_env({"arm": False})  # another env: other feasible starts, nothing reused
     warm.plan(observation, grasp_type=GraspType.POWER)
     assert len(calls) > first
+
+
+def test_the_starts_are_screened_by_predicted_success_before_map(observation, model_files):
+    # optimise=k: MAP runs from the k starts of highest predicted success only
+    kwargs = {"model_path": str(model_files["grids"]), "restarts": 4}
+    every = make_planner("type-aware", optimise=None, **kwargs)
+    every.plan(observation, grasp_type=GraspType.POWER)
+    thetas, _ = every._initial_thetas(*every._perceive(observation)[::2], GraspType.POWER)
+    model = every.models.type_models[GraspType.POWER]
+    o = every._perceive(observation)[1]
+    initial = [float(model.success_probability(o, theta)) for theta in thetas]
+    best_two = sorted(sorted(range(4), key=lambda i: (-initial[i], i))[:2])
+    screened = make_planner("type-aware", optimise=2, **kwargs)
+    plan = screened.plan(observation, grasp_type=GraspType.POWER)
+    starts = plan.diagnostics["starts"]["power"]["starts"]
+    full = every.plan(observation, grasp_type=GraspType.POWER).diagnostics["starts"]["power"]
+    assert len(starts) == 2
+    assert starts == [full["starts"][i] for i in best_two]
+    with pytest.raises(ConfigError, match="optimise must be None or an integer >= 1, got 0"):
+        make_planner("type-aware", optimise=0, **kwargs)
