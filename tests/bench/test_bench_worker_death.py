@@ -80,8 +80,10 @@ def test_kill_9_of_the_bench_leaves_no_worker_or_resource_tracker(tmp_path: Path
     children: dict[int, str] = {}
     while time.monotonic() < deadline and proc.poll() is None:
         children = _children(proc.pid)
-        if len(children) >= 3 and results.exists() and results.read_bytes().count(b"\n") > 3:
-            break  # two workers and the resource tracker, trials being stored
+        # two workers and the resource tracker, and the header and the four quick trials stored
+        # (waiting for only three raced with the fourth, still in its worker's pipe)
+        if len(children) >= 3 and results.exists() and results.read_bytes().count(b"\n") > 4:
+            break
         time.sleep(0.05)
     assert proc.poll() is None, "the run ended before the kill"
     assert len(children) >= 3, f"expected 2 workers and the resource tracker, got {children}"
