@@ -9,7 +9,6 @@ MAP inference and express the result back in the world frame.
 
 from __future__ import annotations
 
-import hashlib
 import time
 from collections import OrderedDict
 from collections.abc import Callable, Mapping
@@ -154,15 +153,11 @@ class _Memo:
         self._entries.clear()
 
 
-def _observation_key(observation: Mapping[str, np.ndarray]) -> bytes:
-    """Digest of what perception reads (depth, intrinsics, camera pose): equal observations,
-    equal keys, whatever the arrays' identity."""
-    digest = hashlib.blake2b(digest_size=16)
-    for name in _OBS_KEYS:
-        value = np.ascontiguousarray(observation[name])
-        digest.update(f"{name}{value.dtype.str}{value.shape}".encode())
-        digest.update(value.tobytes())
-    return digest.digest()
+def _same_arrays(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> bool:
+    return all(
+        x.shape == y.shape and x.dtype == y.dtype and np.array_equal(x, y)
+        for x, y in zip(a, b, strict=True)
+    )
 
 
 class _LearnedPlanner:
@@ -238,8 +233,10 @@ class _LearnedPlanner:
         rule = {"rule": "paper"} if paper else {}
         options = {"plan_noise": False, **rule, **dict(heuristic or {})}
         self._heuristic = HeuristicPlanner(seed=seed, **options)
-        #: feasible starts and MAP runs of the last observations (see _Memo)
+        #: feasible starts and MAP runs of the last observations (see _Memo), and the last
+        #: observations with their perception (or its error)
         self._memo = _Memo(64)
+        self._observations: list[tuple[tuple[np.ndarray, ...], tuple[bool, Any]]] = []
 
     @classmethod
     def validate_kwargs(cls, **kwargs: Any) -> None:
@@ -322,11 +319,25 @@ class _LearnedPlanner:
             return feats, o, camera
 
         # one Features object per observation (perception hands out fresh copies), which the
-        # starts' key then identifies
+        # starts' key then identifies; found by comparing the arrays (a digest of the depth image
+        # costs 0.7 ms, a comparison 0.03 ms)
         from grasp_type_bench.perception.errors import SegmentationError
 
-        key = ("perceive", _observation_key(observation))
-        return self._memo.get(key, compute, remember=(SegmentationError,))
+        arrays = tuple(np.asarray(observation[name]) for name in _OBS_KEYS)
+        seen = [outcome for old, outcome in self._observations if _same_arrays(old, arrays)]
+        if seen:
+            outcome = seen[0]
+        else:
+            try:
+                outcome = (True, compute())
+            except SegmentationError as exc:  # raised again for the same observation
+                outcome = (False, exc)
+            copies = tuple(a.copy() for a in arrays)
+            self._observations = [*self._observations[-3:], (copies, outcome)]
+        ok, value = outcome
+        if not ok:
+            raise value
+        return value
 
     def _initial_theta(
         self, feats: Any, camera: np.ndarray, grasp_type: GraspType
@@ -396,7 +407,7 @@ class _LearnedPlanner:
 
         if self._heuristic.config.plan_noise:
             return compute()  # drawn from the seeded generator: never reused
-        # Features compare by identity (perception returns the same object for the same
+        # Features compare by identity (_perceive returns the same object for an equal
         # observation) and the key holds it, so its id is never reused while remembered
         key = ("starts", feats, np.asarray(camera, dtype=np.float64).tobytes(), n, grasp_type)
         from grasp_type_bench.planners.errors import NoFeasiblePlanError
