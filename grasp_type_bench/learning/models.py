@@ -144,9 +144,8 @@ def _precision_cholesky(covariances: np.ndarray) -> np.ndarray:
     for k, cov in enumerate(covariances):
         try:
             out[k] = lower_inverse(cholesky(cov)).T
-        except (
-            ValueError
-        ) as exc:  # the error numpy.linalg.cholesky raised before (callers catch it)
+        except ValueError as exc:
+            # re-raised as the error numpy.linalg.cholesky raised before (callers catch it)
             raise np.linalg.LinAlgError(f"GMM covariance {k}: {exc}") from None
     return out
 
