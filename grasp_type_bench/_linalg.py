@@ -20,7 +20,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["cholesky", "eigh3", "lower_inverse", "matmul", "norm", "runnable_blas_kernels"]
+__all__ = [
+    "cholesky",
+    "cross3",
+    "eigh3",
+    "lower_inverse",
+    "matmul",
+    "norm",
+    "runnable_blas_kernels",
+]
 
 FloatArray = NDArray[np.float64]
 #: Most products held at once by :func:`matmul` (32 MiB of float64).
@@ -68,6 +76,14 @@ def _products(x: FloatArray, y: FloatArray) -> FloatArray:
     # a C-ordered product array whatever the operands' memory order, so that numpy's reduction
     # (and with it the order of the additions) depends on the shapes only
     return np.asarray(np.multiply(x[..., :, :, None], y[..., None, :, :], order="C").sum(axis=-2))
+
+
+def cross3(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """``numpy.cross`` of two 3-vectors, the same bits (the same products and differences) at a
+    fraction of its cost on single vectors (numpy's handles any axis and broadcasting)."""
+    a0, a1, a2 = (float(v) for v in np.asarray(a, dtype=np.float64).ravel())
+    b0, b1, b2 = (float(v) for v in np.asarray(b, dtype=np.float64).ravel())
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def norm(vector: ArrayLike) -> float:

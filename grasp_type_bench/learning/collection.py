@@ -63,10 +63,13 @@ __all__ = [
 ]
 
 
-#: Heuristic sampler settings ``grasp-type-bench collect`` uses unless given others: the
-#: feasible heuristic's defaults (its noisy samples are checked against the perceived scene
-#: before they run, docs/learning.md). ``{"rule": "paper"}`` gives the paper's literal sampler.
-COLLECTION_HEURISTIC: dict[str, Any] = {}
+#: Heuristic sampler settings ``grasp-type-bench collect`` uses unless given others: grasps
+#: sampled around the perceived points (``sampler="cloud"``: the proposals the learned planners
+#: rank, so the models learn where they will be asked), each checked against the perceived scene
+#: before it runs (docs/learning.md). ``{"sampler": "faces"}`` gives the feasible heuristic's
+#: noisy box-face grasps (the bundled models up to planners 1.2.0), ``{"rule": "paper"}`` the
+#: paper's literal sampler.
+COLLECTION_HEURISTIC: dict[str, Any] = {"sampler": "cloud"}
 #: Held by a running collection: a second ``collect`` into the directory is refused (two
 #: writers would store every trial twice).
 _LOCK_FILE = ".collect.lock"

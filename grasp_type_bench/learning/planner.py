@@ -52,6 +52,11 @@ INFERENCE_MODES: tuple[str, ...] = ("feasible", "paper")
 #: wherever one exists, where the objective's prior term prefers typical grasps over
 #: successful ones, docs/learning.md) or ``"objective"`` (the lowest f, MAP over the starts).
 SELECT_RULES: tuple[str, ...] = ("probability", "objective")
+#: Where the learned planners' starts come from (mode "feasible"): ``"heuristic"`` (the
+#: feasible heuristic's box-face grasps) or ``"sampler"`` (grasps sampled around the perceived
+#: points, :func:`~grasp_type_bench.planners.candidates.sample_candidates`, ranked by the
+#: model's predicted success and checked in that order).
+START_SOURCES: tuple[str, ...] = ("heuristic", "sampler", "both")
 #: Shares of the step from the start to the MAP result tried, in order, until one is
 #: feasible (0: the start itself, feasible by construction).
 _PULLBACK: tuple[float, ...] = (1.0, 0.5, 0.25, 0.0)
@@ -165,8 +170,14 @@ class _LearnedPlanner:
 
     name = ""
     #: 1.1.0: MAP with TNC (BLAS-free) instead of L-BFGS-B by default; 1.2.0: 8 starts screened
-    #: by predicted success, the best 2 optimised (was 4 starts, all optimised)
-    version = "1.2.0"
+    #: by predicted success, the best 2 optimised (was 4 starts, all optimised); 1.3.0: starts
+    #: from the heuristic (4) and from grasps sampled around the perceived points (the best 2 of
+    #: 64 by the objective), the type-aware planner's of the requested type only, and the
+    #: bundled models collected with the cloud sampler (docs/learning.md, "Planners")
+    version = "1.3.0"
+    #: ``start_types`` when none is given: the type-aware models start from their own type's
+    #: grasps, the type-free model (which has no type) from both types'
+    default_start_types = "requested"
     supported_types: tuple[GraspType, ...] = (GraspType.PRECISION, GraspType.POWER)
 
     def __init__(
@@ -180,12 +191,15 @@ class _LearnedPlanner:
         seed: int | None = None,
         check_protocol: bool = True,
         mode: str = "feasible",
-        restarts: int = 8,
+        restarts: int = 4,
         trust_position: float | None = 0.03,
         trust_rotation: float | None = 0.25,
         select: str = "probability",
         optimizer: str = "tnc",
         optimise: int | None = 2,
+        starts: str = "both",
+        candidates: int = 64,
+        start_types: str | None = None,
     ) -> None:
         from grasp_type_bench.learning.inference import InferenceConfig
         from grasp_type_bench.learning.serialization import load_models
@@ -215,6 +229,24 @@ class _LearnedPlanner:
             raise ConfigError(
                 f"planner {self.name!r}: optimise must be None or an integer >= 1, got {optimise!r}"
             )
+        if starts not in START_SOURCES:
+            raise ConfigError(
+                f"planner {self.name!r}: starts {starts!r} unknown; valid: {list(START_SOURCES)}"
+            )
+        if isinstance(candidates, bool) or not isinstance(candidates, int) or candidates < 1:
+            raise ConfigError(
+                f"planner {self.name!r}: candidates must be an integer >= 1, got {candidates!r}"
+            )
+        if start_types is None:
+            start_types = self.default_start_types
+        if start_types not in ("both", "requested"):
+            raise ConfigError(
+                f"planner {self.name!r}: start_types {start_types!r} unknown; valid: "
+                "['both', 'requested']"
+            )
+        self.starts = starts
+        self.n_candidates = candidates
+        self.start_types = start_types
         self.optimise = optimise
         self.mode = mode
         self.select = select
@@ -347,53 +379,179 @@ class _LearnedPlanner:
         return thetas[0], faces[0]
 
     def _initial_thetas(
-        self, feats: Any, camera: np.ndarray, grasp_type: GraspType
+        self,
+        feats: Any,
+        camera: np.ndarray,
+        grasp_type: GraspType,
+        model: Any = None,
+        o: np.ndarray | None = None,
     ) -> tuple[list[np.ndarray], list[str]]:
         """The starting configurations and their faces.
 
-        Mode "feasible": the feasible heuristic's first grasps of *each* grasp type (its
-        precision and its power placement), ``restarts`` in all, ``grasp_type``'s first: both
-        learned planners start from the same grasps whatever they plan (a fair budget), and the
-        model, not the heuristic's type rule, decides which works. Mode "paper": the heuristic's
-        grasp of ``grasp_type`` on the face closest to the camera.
+        Mode "feasible", by ``starts``: the feasible heuristic's first grasps of the start
+        types (``"heuristic"``; ``restarts`` in all, interleaved, ``grasp_type``'s first),
+        the best feasible grasps sampled around the perceived points (``"sampler"``:
+        :meth:`_sampled_starts`), or the heuristic's followed by the sampler's (``"both"``).
+        The start types are ``grasp_type`` and the other type (``start_types="both"``: the
+        model, not the heuristic's type rule, decides which works) or ``grasp_type`` alone
+        (``"requested"``). Mode "paper": the heuristic's grasp of ``grasp_type`` on the face
+        closest to the camera.
 
         Raises:
-            NoFeasiblePlanError: The heuristic finds no feasible grasp of any type.
+            NoFeasiblePlanError: No source finds a feasible grasp of any start type.
         """
         from grasp_type_bench.perception import theta_from_world
         from grasp_type_bench.planners.errors import NoFeasiblePlanError
 
         if self.mode == "paper":
-            plans = [self._heuristic.plan_features(feats, camera, grasp_type)]
-        else:
-            order = [grasp_type, *(t for t in GraspType if t != grasp_type)]
-            per_type = -(-self.restarts // len(order))  # ceil
-            found: list[list[Any]] = []
-            errors = []
-            for t in order:
-                try:
-                    found.append(self._feasible_starts(feats, camera, per_type, t))
-                except NoFeasiblePlanError as exc:
-                    found.append([])
-                    errors.append(exc)
-            # interleave the types' grasps, the asked type first, up to ``restarts``
-            plans = [p for group in zip_longest(*found) for p in group if p is not None]
-            plans = plans[: self.restarts]
-            if not plans:
-                verdicts: dict[str, int] = {}
-                for error in errors:
-                    for k, v in error.verdicts.items():
-                        verdicts[k] = verdicts.get(k, 0) + v
-                raise NoFeasiblePlanError(
-                    f"planner {self.name!r}: the heuristic found no feasible starting grasp "
-                    f"({verdicts})",
-                    verdicts,
-                )
-        thetas = [
-            np.asarray(theta_from_world(p.palm_pose, p.preshape, feats.frame), dtype=np.float64)
-            for p in plans
-        ]
-        return thetas, [str(p.diagnostics.get("face", "")) for p in plans]
+            plan = self._heuristic.plan_features(feats, camera, grasp_type)
+            theta = theta_from_world(plan.palm_pose, plan.preshape, feats.frame)
+            return [np.asarray(theta, dtype=np.float64)], [str(plan.diagnostics.get("face", ""))]
+        thetas: list[np.ndarray] = []
+        faces: list[str] = []
+        errors: list[NoFeasiblePlanError] = []
+        if self.starts in ("heuristic", "both"):
+            try:
+                plans = self._heuristic_starts(feats, camera, grasp_type)
+                thetas += [
+                    np.asarray(
+                        theta_from_world(p.palm_pose, p.preshape, feats.frame), dtype=np.float64
+                    )
+                    for p in plans
+                ]
+                faces += [str(p.diagnostics.get("face", "")) for p in plans]
+            except NoFeasiblePlanError as exc:
+                errors.append(exc)
+        if self.starts in ("sampler", "both"):
+            assert model is not None and o is not None
+            try:
+                sampled, sampled_faces = self._sampled_starts(feats, model, o, grasp_type)
+                thetas += sampled
+                faces += sampled_faces
+            except NoFeasiblePlanError as exc:
+                errors.append(exc)
+        if not thetas:
+            verdicts: dict[str, int] = {}
+            for error in errors:
+                for k, v in error.verdicts.items():
+                    verdicts[k] = verdicts.get(k, 0) + v
+            raise NoFeasiblePlanError(
+                f"planner {self.name!r}: no feasible starting grasp ({verdicts})", verdicts
+            )
+        return thetas, faces
+
+    def _start_types(self, grasp_type: GraspType) -> list[GraspType]:
+        if self.start_types == "requested":
+            return [grasp_type]
+        return [grasp_type, *(t for t in GraspType if t != grasp_type)]
+
+    def _heuristic_starts(
+        self, feats: Any, camera: np.ndarray, grasp_type: GraspType
+    ) -> list[GraspPlan]:
+        """The feasible heuristic's first grasps of the start types, ``restarts`` in all,
+        interleaved, ``grasp_type``'s first."""
+        from grasp_type_bench.planners.errors import NoFeasiblePlanError
+
+        order = self._start_types(grasp_type)
+        per_type = -(-self.restarts // len(order))  # ceil
+        found: list[list[Any]] = []
+        errors = []
+        for t in order:
+            try:
+                found.append(self._feasible_starts(feats, camera, per_type, t))
+            except NoFeasiblePlanError as exc:
+                found.append([])
+                errors.append(exc)
+        plans = [p for group in zip_longest(*found) for p in group if p is not None]
+        plans = plans[: self.restarts]
+        if not plans:
+            verdicts: dict[str, int] = {}
+            for error in errors:
+                for k, v in error.verdicts.items():
+                    verdicts[k] = verdicts.get(k, 0) + v
+            raise NoFeasiblePlanError(
+                f"planner {self.name!r}: the heuristic found no feasible starting grasp "
+                f"({verdicts})",
+                verdicts,
+            )
+        return plans
+
+    def _sampled_starts(
+        self, feats: Any, model: Any, o: np.ndarray, grasp_type: GraspType
+    ) -> tuple[list[np.ndarray], list[str]]:
+        """Starts sampled around the perceived points (``starts="sampler"`` or ``"both"``).
+
+        ``candidates`` grasps of the start types (:meth:`HeuristicPlanner.cloud_candidates`,
+        from a generator seeded by the points, so an observation always gets the same ones),
+        ranked by the MAP objective at each (the lowest first), checked against the perceived
+        scene in that order (at most the heuristic's ``max_checks``); the first ``optimise``
+        feasible ones (``restarts`` when every start is optimised), best first. Remembered per
+        perception result, model and type, so a repeated request reuses them.
+
+        Raises:
+            NoFeasiblePlanError: None of the checked ones is feasible.
+        """
+        key = ("sampled", feats, model, o.tobytes(), grasp_type)
+        from grasp_type_bench.planners.errors import NoFeasiblePlanError
+
+        found = self._memo.get(
+            key,
+            partial(self._rank_and_check, feats, model, o, grasp_type),
+            remember=(NoFeasiblePlanError,),
+        )
+        return [t.copy() for t in found[0]], list(found[1])
+
+    def _rank_and_check(
+        self, feats: Any, model: Any, o: np.ndarray, grasp_type: GraspType
+    ) -> tuple[list[np.ndarray], list[str]]:
+        import zlib
+
+        from grasp_type_bench.perception import theta_from_world
+        from grasp_type_bench.planners.errors import NoFeasiblePlanError
+
+        points = np.ascontiguousarray(feats.points, dtype=np.float64)
+        rng = np.random.default_rng([zlib.crc32(points.tobytes()), len(points)])
+        types = self._start_types(grasp_type)
+        per_type = -(-self.n_candidates // len(types))
+        cands = []
+        for t in types:
+            cands += self._heuristic.cloud_candidates(feats, per_type, t, rng)
+        if not cands:
+            raise NoFeasiblePlanError(
+                f"planner {self.name!r}: no sampled grasp faces the perceived object", {}
+            )
+        thetas = np.asarray(
+            theta_from_world(
+                np.stack([c.palm_pose for c in cands]),
+                np.stack([c.preshape for c in cands]),
+                feats.frame,
+            ),
+            dtype=np.float64,
+        )
+        # rank by the MAP objective at each candidate (lowest first): the predicted success
+        # alone, linear in theta, would favour the extremes of the sampled ranges
+        lam = self.inference.prior_weight
+        score = -np.logaddexp(0.0, -np.asarray(model.logit(o, thetas))) + lam * np.asarray(
+            model.log_prior(thetas)
+        )
+        ranked = sorted(range(len(cands)), key=lambda i: (-float(score[i]), i))
+        # only the best few can be optimised (``optimise``), so only they are checked
+        wanted = self.restarts if self.optimise is None else min(self.optimise, self.restarts)
+        chosen: list[np.ndarray] = []
+        faces: list[str] = []
+        # at most the heuristic's ``max_checks`` of them are checked (16: measured on the
+        # validation objects, the same successes as checking all, a shorter tail of plan times)
+        for i in ranked[: self._heuristic.config.max_checks]:
+            if self._heuristic.feasible_or_none(cands[i], feats) is not None:
+                chosen.append(thetas[i])
+                faces.append(f"{cands[i].grasp_type.label}:{cands[i].diagnostics['face']}")
+                if len(chosen) >= wanted:
+                    break
+        if not chosen:
+            raise NoFeasiblePlanError(
+                f"planner {self.name!r}: none of {len(cands)} sampled grasps is feasible", {}
+            )
+        return chosen, faces
 
     def _feasible_starts(
         self, feats: Any, camera: np.ndarray, n: int, grasp_type: GraspType
@@ -556,10 +714,9 @@ class TypeAwarePlanner(_LearnedPlanner):
         results: dict[GraspType, InferenceResult] = {}
         faces, traces = {}, {}
         for t in types:
-            thetas, faces[t.label] = self._initial_thetas(feats, camera, t)
-            results[t], traces[t.label] = self._optimise(
-                self.models.type_models[t], o, thetas, feats, t
-            )
+            model = self.models.type_models[t]
+            thetas, faces[t.label] = self._initial_thetas(feats, camera, t, model, o)
+            results[t], traces[t.label] = self._optimise(model, o, thetas, feats, t)
         # the type with the lower objective, or the requested one (paper Sec. III-C)
         best = min(results.values(), key=lambda r: r.objective)
         chosen = best.grasp_type
@@ -596,6 +753,7 @@ class TypeFreePlanner(_LearnedPlanner):
     """
 
     name = "type-free"
+    default_start_types = "both"
 
     def __init__(
         self,
@@ -610,12 +768,15 @@ class TypeFreePlanner(_LearnedPlanner):
         init_type: str = "precision",
         check_protocol: bool = True,
         mode: str = "feasible",
-        restarts: int = 8,
+        restarts: int = 4,
         trust_position: float | None = 0.03,
         trust_rotation: float | None = 0.25,
         select: str = "probability",
         optimizer: str = "tnc",
         optimise: int | None = 2,
+        starts: str = "both",
+        candidates: int = 64,
+        start_types: str | None = None,
     ) -> None:
         super().__init__(
             model_path=model_path,
@@ -632,6 +793,9 @@ class TypeFreePlanner(_LearnedPlanner):
             select=select,
             optimizer=optimizer,
             optimise=optimise,
+            starts=starts,
+            candidates=candidates,
+            start_types=start_types,
         )
         self.default_type = parse_grasp_type(default_type)
         self.init_type = parse_grasp_type(init_type)
@@ -645,8 +809,9 @@ class TypeFreePlanner(_LearnedPlanner):
         executed = self.default_type if wanted is None else wanted
         feats, o, camera = self._perceive(observation)
         # the same starts, trust region and checks as the type-aware planner (a fair budget)
-        thetas, faces = self._initial_thetas(feats, camera, self.init_type)
-        best, trace = self._optimise(self.models.type_free, o, thetas, feats, executed)
+        model = self.models.type_free
+        thetas, faces = self._initial_thetas(feats, camera, self.init_type, model, o)
+        best, trace = self._optimise(model, o, thetas, feats, executed)
         return self._plan_from(
             feats,
             best,

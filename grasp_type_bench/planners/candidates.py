@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from grasp_type_bench._linalg import matmul, norm
+from grasp_type_bench._linalg import cross3, matmul, norm
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.sim.constants import PRESHAPE_LIMITS
@@ -175,7 +175,7 @@ def _frame(approach: np.ndarray, fingers: np.ndarray) -> np.ndarray:
     x = approach / norm(approach)
     z = fingers - matmul(fingers, x) * x
     z /= norm(z)
-    return np.stack([x, np.cross(z, x), z], axis=1)
+    return np.stack([x, cross3(z, x), z], axis=1)
 
 
 def _surface_distance(points: np.ndarray, centre: np.ndarray, rot: np.ndarray) -> float | None:
@@ -284,7 +284,7 @@ def sample_candidates(
             up = 1.0 if rng.random() < 0.5 else -1.0
             tilt = math.radians(float(rng.uniform(*cfg.side_elevation)))
             approach = -horizontal * math.cos(tilt) - np.array([0.0, 0.0, math.sin(tilt)])
-            rot = _frame(approach, np.cross(approach, np.array([0.0, 0.0, up])))
+            rot = _frame(approach, cross3(approach, (0.0, 0.0, up)))
             share = float(rng.uniform(*cfg.side_height))
             z = min(max(table_z + cfg.side_min_height, table_z + share * height), hi[2])
             params = {

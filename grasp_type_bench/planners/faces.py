@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from grasp_type_bench._linalg import matmul, norm
+from grasp_type_bench._linalg import cross3, matmul, norm
 
 __all__ = [
     "BoxFace",
@@ -192,5 +192,5 @@ def palm_rotation(face: BoxFace) -> np.ndarray:
         thumb = face.edges[k] * (1.0 if face.edges[k, 2] >= 0 else -1.0)
     thumb = thumb - matmul(thumb, approach) * approach  # exact orthogonality against round-off
     thumb /= norm(thumb)
-    fingers = np.cross(approach, thumb)
+    fingers = cross3(approach, thumb)
     return np.stack([approach, thumb, fingers], axis=1)

@@ -30,6 +30,7 @@ from grasp_type_bench.planners.faces import (
 )
 from grasp_type_bench.planners.heuristic_config import HeuristicConfig, preshape_sampling_ranges
 from grasp_type_bench.planners.registry import register_planner
+from grasp_type_bench.sim.constants import PRESHAPE_PLANNING_LIMITS
 from grasp_type_bench.sim.poses import matrix_to_quat, quat_to_matrix, rotvec_to_matrix
 
 if TYPE_CHECKING:
@@ -258,6 +259,8 @@ class HeuristicPlanner:
         gtype: GraspType,
         start: float,
     ) -> list[GraspPlan]:
+        if self.config.sampler == "cloud" and self.config.rule != "paper":
+            return self._cloud_samples(features, n, gtype, start)
         box, faces = self._faces(features, camera_position)
         plans: list[GraspPlan] = []
         tries = 0
@@ -276,6 +279,31 @@ class HeuristicPlanner:
                 break  # the caller gets fewer plans: this view has (almost) no feasible grasp
         return plans
 
+    def _cloud_samples(
+        self, features: Features, n: int, gtype: GraspType, start: float
+    ) -> list[GraspPlan]:
+        """The first ``n`` feasible of ``n * max_checks * 4`` grasps sampled around the points
+        (``sampler="cloud"``), in the order drawn."""
+        found: list[GraspPlan] = []
+        budget = n * self.config.max_checks * 4
+        for cand in self.cloud_candidates(features, budget, gtype, self._rng):
+            plan = self.feasible_or_none(cand, features)
+            if plan is None:
+                continue
+            found.append(
+                GraspPlan(
+                    grasp_type=plan.grasp_type,
+                    palm_pose=plan.palm_pose,
+                    preshape=plan.preshape,
+                    planning_time_s=time.perf_counter() - start,
+                    diagnostics=plan.diagnostics,
+                )
+            )
+            start = time.perf_counter()
+            if len(found) >= n:
+                break
+        return found
+
     # -- the feasible rule ------------------------------------------------------------------
     def bind_env(self, execution: Mapping[str, Any]) -> None:
         """Plan for the env that will execute the plans (its arm, trial and physics settings):
@@ -291,6 +319,11 @@ class HeuristicPlanner:
             self._binding = key
             self._checker = None
             self._execution = dict(execution)
+
+    @property
+    def arm(self) -> bool:
+        """Whether the bound env's hand is on the arm (True before :meth:`bind_env`)."""
+        return bool(self._execution.get("arm", True))
 
     def _scene_checker(self) -> Any:
         """The perceived-scene checker of the bound env (built on first use)."""
@@ -428,6 +461,44 @@ class HeuristicPlanner:
                 verdicts,
             )
         return found
+
+    def cloud_candidates(
+        self, features: Features, n: int, grasp_type: GraspType, rng: np.random.Generator
+    ) -> list[GraspPlan]:
+        """``n`` grasps of a type sampled around the perceived points (unchecked; fewer when
+        some face no part of the object): :func:`~grasp_type_bench.planners.candidates.
+        sample_candidates` with its default ranges, on the segmented cloud and the table
+        plane's height under it, directions within reach of the bound arm (every direction
+        for a floating hand)."""
+        from grasp_type_bench.planners.candidates import sample_candidates
+
+        points = np.asarray(features.points, dtype=np.float64)
+        table_z = _table_height(features.table_plane, points.mean(axis=0))
+        x, y, _ = self.config.robot_position
+        robot = (x, y) if self.arm else None
+        low, high = PRESHAPE_PLANNING_LIMITS[:, 0], PRESHAPE_PLANNING_LIMITS[:, 1]
+        return [
+            GraspPlan(
+                grasp_type=grasp_type,
+                palm_pose=cand.palm_pose,
+                preshape=np.clip(cand.preshape, low, high),
+                diagnostics={"face": f"cloud:{cand.kind}"},
+            )
+            for cand in sample_candidates(points, table_z, grasp_type, rng, n, None, robot)
+        ]
+
+    def feasible_or_none(self, plan: GraspPlan, features: Features) -> GraspPlan | None:
+        """Any plan for this view (e.g. a sampled grasp) when it passes the perceived-scene
+        check (the hand's clearance from the box and the table, then reach and the arm's
+        collisions), else None. It is not moved back to clear the box, as the face grasps are:
+        a sampled grasp moved back closes on air (measured: more ``no_contact`` trials)."""
+        box = features.table_box if self.config.box_fit == "upright" else features.box
+        box = box.world_aligned()
+        if not self._check(plan, box, hand_only=True).ok:
+            return None
+        if self._checker.arm and not self._check(plan, box, skip_hand=True).ok:
+            return None
+        return plan
 
     def check_plan(self, plan: GraspPlan, features: Features) -> Any:
         """The perceived-scene verdict on any plan for this view (e.g. a learned planner's)."""

@@ -12,10 +12,12 @@ from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.sim.constants import PRESHAPE_PLANNING_LIMITS
 
-__all__ = ["BOX_FITS", "RULES", "HeuristicConfig", "preshape_sampling_ranges"]
+__all__ = ["BOX_FITS", "RULES", "SAMPLERS", "HeuristicConfig", "preshape_sampling_ranges"]
 
 #: Values of :attr:`HeuristicConfig.rule`.
 RULES: tuple[str, ...] = ("feasible", "paper")
+#: Values of :attr:`HeuristicConfig.sampler`.
+SAMPLERS: tuple[str, ...] = ("faces", "cloud")
 #: Values of :attr:`HeuristicConfig.box_fit`.
 BOX_FITS: tuple[str, ...] = ("perception", "upright")
 
@@ -81,6 +83,14 @@ class HeuristicConfig:
             planning time; the hand's own check comes first and costs about a millisecond).
         object_clearance: Smallest hand-box distance at the grasp pose [m] (feasible rule).
         palm_table_clearance: Smallest palm-table distance at the grasp pose [m].
+        sampler: What :meth:`~grasp_type_bench.planners.HeuristicPlanner.sample` (data
+            collection) draws from. ``"faces"`` (default): the noisy grasp on a random box face.
+            ``"cloud"``: top and side grasps sampled around the perceived points, with
+            preshapes over wide ranges (:func:`~grasp_type_bench.planners.candidates.
+            sample_candidates`, the oracle's first stage on the perceived cloud instead of the
+            true mesh), each moved back until the hand clears the box, the first feasible one
+            taken (the learned planners' ``starts="sampler"`` proposes from the same
+            distribution).
     """
 
     precision_standoff: float = 0.06
@@ -105,6 +115,7 @@ class HeuristicConfig:
     max_arm_checks: int = 3
     object_clearance: float = 0.0
     palm_table_clearance: float = 0.005
+    sampler: str = "faces"
 
     def __post_init__(self) -> None:
         for name in (
@@ -122,6 +133,10 @@ class HeuristicConfig:
             "palm_table_clearance",
         ):
             _non_negative(name, getattr(self, name))
+        if self.sampler not in SAMPLERS:
+            raise ConfigError(
+                f"HeuristicConfig.sampler must be one of {list(SAMPLERS)}, got {self.sampler!r}"
+            )
         if self.rule not in RULES:
             raise ConfigError(
                 f"HeuristicConfig.rule must be one of {list(RULES)}, got {self.rule!r}"

@@ -52,22 +52,29 @@ def _hand_kinematics() -> tuple[mujoco.MjModel, mujoco.MjData]:
     return model, mujoco.MjData(model)
 
 
+@functools.cache
+def _kinematics_indices() -> tuple[np.ndarray, int, dict[str, int]]:
+    """The preshape joints' qpos addresses, the palm site's id and the tip sites' ids."""
+    model, _ = _hand_kinematics()
+    adr = np.array([model.joint(C.HAND_JOINTS[j]).qposadr[0] for j in C.PRESHAPE_INDICES])
+    tips = {f: model.site(f"{C.HAND_PREFIX}{f}_tip").id for f in C.FINGERS}
+    return adr, model.site(C.PALM_SITE).id, tips
+
+
 def fingertips_in_palm(preshape: np.ndarray) -> dict[str, np.ndarray]:
     """Fingertip positions (tip sphere centres) in the palm frame (the palm site's) [m], for a
     preshape (8,) [rad] with every other joint at 0, as the hand stands at the pre-grasp."""
     model, data = _hand_kinematics()
+    adr, palm, tips = _kinematics_indices()
     data.qpos[:] = model.qpos0
-    for j, value in zip(C.PRESHAPE_INDICES, np.asarray(preshape, dtype=np.float64), strict=True):
-        data.qpos[model.joint(C.HAND_JOINTS[j]).qposadr[0]] = value
+    data.qpos[adr] = np.asarray(preshape, dtype=np.float64)
     mujoco.mj_kinematics(model, data)
-    site = data.site(C.PALM_SITE)
-    origin = site.xpos
+    origin = data.site_xpos[palm]
+    xmat = data.site_xmat[palm]
     out = {}
     for f in C.FINGERS:
         out[f] = np.zeros(3)
-        mujoco.mju_mulMatTVec3(
-            out[f], site.xmat, data.site(f"{C.HAND_PREFIX}{f}_tip").xpos - origin
-        )
+        mujoco.mju_mulMatTVec3(out[f], xmat, data.site_xpos[tips[f]] - origin)
     return out
 
 

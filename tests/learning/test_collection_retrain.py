@@ -44,8 +44,8 @@ from grasp_type_bench.planners import make_planner  # noqa: E402
 
 #: Trials of the bundled model's collection (seed 0): index -> success, per type.
 TRIALS = {
-    "precision": {**dict.fromkeys((0, 1, 2, 3, 5, 6), False), 8: True, 19: True, 20: True},
-    "power": {**dict.fromkeys((3, 7, 8, 12, 13, 18), False), 1: True, 2: True, 4: True},
+    "precision": {**dict.fromkeys((1, 2, 3, 5, 9, 10), False), 0: True, 4: True, 6: True},
+    "power": {**dict.fromkeys((3, 6, 7, 10, 12, 13), False), 0: True, 1: True, 2: True},
 }
 
 

@@ -127,6 +127,8 @@ def test_feasible_mode_chooses_among_its_starts_by_the_select_rule(
     planner = make_planner(
         "type-aware",
         model_path=str(model_files["grids"]),
+        starts="heuristic",
+        start_types="both",
         restarts=4,
         select=select,
         optimise=None,
@@ -164,43 +166,116 @@ def test_bad_requests(observation, model_files) -> None:
         planner.plan({k: v for k, v in observation.items() if k != "depth"})
 
 
-@pytest.mark.parametrize("name", ["type-aware", "type-free"])
-def test_the_other_type_of_an_observation_reuses_its_starts_and_plans_as_a_fresh_planner(
-    observation, model_files, name
+@pytest.mark.parametrize(
+    ("name", "second", "reused"),
+    [
+        ("type-aware", GraspType.PRECISION, True),  # the same type again
+        ("type-aware", GraspType.POWER, False),  # its own type's starts (start_types)
+        ("type-free", GraspType.POWER, True),  # one set of starts for both types
+    ],
+)
+def test_a_repeated_observation_reuses_its_starts_and_plans_as_a_fresh_planner(
+    observation, model_files, name, second, reused
 ) -> None:
-    # the benchmark asks for both types on each observation: the noise-free feasible starts and
-    # the MAP runs of the first are remembered (learning/planner.py, _Memo), never changing a bit
+    # the benchmark asks for both types on each observation: the noise-free feasible starts, the
+    # sampled starts and the MAP runs are remembered (learning/planner.py, _Memo), never
+    # changing a bit
     kwargs = {"model_path": str(model_files["grids"])}
     warm = make_planner(name, **kwargs)
     calls = []
     feasible_plans = warm._heuristic.feasible_plans
+    cloud_candidates = warm._heuristic.cloud_candidates
 
     def counted(*args, **kw):
-        calls.append(args[3] if len(args) > 3 else kw.get("grasp_type"))
+        calls.append("heuristic")
         return feasible_plans(*args, **kw)
 
+    def sampled(*args, **kw):
+        calls.append("sampler")
+        return cloud_candidates(*args, **kw)
+
     warm._heuristic.feasible_plans = counted
+    warm._heuristic.cloud_candidates = sampled
     warm.plan(observation, grasp_type=GraspType.PRECISION)
     first = len(calls)
-    assert first >= 1
+    assert {"heuristic", "sampler"} <= set(calls)
     copy = {k: np.array(v, copy=True) for k, v in observation.items()}  # equal, not the same
-    again = warm.plan(copy, grasp_type=GraspType.POWER)
-    fresh = make_planner(name, **kwargs).plan(observation, grasp_type=GraspType.POWER)
-    assert len(calls) == first  # the starts were reused
+    again = warm.plan(copy, grasp_type=second)
+    fresh = make_planner(name, **kwargs).plan(observation, grasp_type=second)
+    assert (len(calls) == first) is reused
     np.testing.assert_array_equal(again.palm_pose, fresh.palm_pose)
     np.testing.assert_array_equal(again.preshape, fresh.preshape)
     assert again.score == fresh.score
     assert json.dumps(dict(again.diagnostics), sort_keys=True) == json.dumps(
         dict(fresh.diagnostics), sort_keys=True
     )
+    before = len(calls)
     warm.bind_env({"arm": False})  # another env: other feasible starts, nothing reused
-    warm.plan(observation, grasp_type=GraspType.POWER)
-    assert len(calls) > first
+    warm.plan(observation, grasp_type=second)
+    assert len(calls) > before
+
+
+def test_start_sources_and_types(observation, model_files) -> None:
+    kwargs = {"model_path": str(model_files["grids"])}
+    faces = {}
+    sources = (("type-aware", "heuristic"), ("type-aware", "sampler"), ("type-free", "both"))
+    for name, starts in sources:
+        plan = make_planner(name, starts=starts, **kwargs).plan(observation, GraspType.POWER)
+        init = plan.diagnostics["init_face"]
+        faces[name, starts] = init["power"] if name == "type-aware" else init
+    # heuristic starts are box faces; sampled ones are named by their type and kind; the
+    # type-aware planner starts from the requested type's grasps only, the type-free one from
+    # both types' (its starts do not depend on the requested type)
+    assert not any(f.startswith(("power:", "precision:")) for f in faces["type-aware", "heuristic"])
+    sampled = faces["type-aware", "sampler"]
+    assert 1 <= len(sampled) <= 2 and all(f.startswith("power:cloud:") for f in sampled)
+    assert any(f.startswith("precision:cloud:") for f in faces["type-free", "both"])
+    for bad, match in (
+        ({"starts": "random"}, r"starts 'random' unknown; valid: \['heuristic', 'sampler'"),
+        ({"start_types": "power"}, r"start_types 'power' unknown; valid: \['both', 'requested'\]"),
+        ({"candidates": 0}, "candidates must be an integer >= 1, got 0"),
+    ):
+        with pytest.raises(ConfigError, match=match):
+            make_planner("type-aware", **kwargs, **bad)
+
+
+def test_sampled_starts_are_the_best_feasible_by_the_objective(observation, model_files) -> None:
+    from grasp_type_bench.learning.inference import objective
+
+    planner = make_planner(
+        "type-aware", model_path=str(model_files["grids"]), starts="sampler", candidates=24
+    )
+    feats, o, _ = planner._perceive(observation)
+    model = planner.models.type_models[GraspType.PRECISION]
+    checked = []
+    feasible_or_none = planner._heuristic.feasible_or_none
+
+    def spy(plan, features):
+        out = feasible_or_none(plan, features)
+        checked.append((theta_from_world(plan.palm_pose, plan.preshape, feats.frame), out))
+        return out
+
+    planner._heuristic.feasible_or_none = spy
+    thetas, _ = planner._sampled_starts(feats, model, o, GraspType.PRECISION)
+    values = [objective(model, o, theta, 0.5)[0] for theta, _ in checked]
+    assert values == sorted(values)  # checked best first (the lowest objective)
+    assert len(checked) <= planner._heuristic.config.max_checks
+    kept = [theta for theta, out in checked if out is not None]
+    assert len(thetas) == min(2, len(kept)) >= 1  # optimise = 2
+    np.testing.assert_array_equal(np.stack(thetas), np.stack(kept[: len(thetas)]))
+    # an equal observation gets the same candidates (the generator is seeded by the points)
+    other = make_planner(
+        "type-aware", model_path=str(model_files["grids"]), starts="sampler", candidates=24
+    )
+    feats2, o2, _ = other._perceive({k: np.array(v, copy=True) for k, v in observation.items()})
+    again, _ = other._sampled_starts(feats2, model, o2, GraspType.PRECISION)
+    np.testing.assert_array_equal(np.stack(again), np.stack(thetas))
 
 
 def test_the_starts_are_screened_by_predicted_success_before_map(observation, model_files):
     # optimise=k: MAP runs from the k starts of highest predicted success only
-    kwargs = {"model_path": str(model_files["grids"]), "restarts": 4}
+    kwargs = {"model_path": str(model_files["grids"]), "restarts": 4, "starts": "heuristic"}
+    kwargs["start_types"] = "both"
     every = make_planner("type-aware", optimise=None, **kwargs)
     every.plan(observation, grasp_type=GraspType.POWER)
     thetas, _ = every._initial_thetas(*every._perceive(observation)[::2], GraspType.POWER)

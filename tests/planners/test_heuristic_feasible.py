@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType
 from grasp_type_bench.planners import HeuristicPlanner
 from grasp_type_bench.planners.errors import NoFeasiblePlanError
@@ -74,6 +75,28 @@ def test_samples_are_feasible_noisy_plans(bottle: dict, checker: PerceivedSceneC
     box = _box(planner, bottle)
     assert all(checker.check(p.palm_pose, p.preshape, box).ok for p in plans)
     assert len({tuple(p.palm_pose) for p in plans}) == 6
+
+
+def test_cloud_samples_are_feasible_grasps_around_the_perceived_points(
+    bottle: dict, checker: PerceivedSceneChecker
+) -> None:
+    # sampler="cloud" (what collection uses by default): grasps sampled around the perceived
+    # points, kept only when feasible as sampled (not moved back), drawn from the seeded noise
+    planner = HeuristicPlanner(seed=9, sampler="cloud")
+    plans = planner.sample(bottle, 4, GraspType.PRECISION)
+    assert len(plans) == 4 and len({tuple(p.palm_pose) for p in plans}) == 4
+    box = _box(planner, bottle)
+    assert all(checker.check(p.palm_pose, p.preshape, box).ok for p in plans)
+    assert {p.diagnostics["face"] for p in plans} <= {"cloud:top", "cloud:side"}
+    again = HeuristicPlanner(seed=9, sampler="cloud").sample(bottle, 4, GraspType.PRECISION)
+    np.testing.assert_array_equal(again[0].palm_pose, plans[0].palm_pose)
+    # the candidates themselves are unchecked: some collide with the box or the table
+    feats = planner.features(bottle)
+    cands = planner.cloud_candidates(feats, 32, GraspType.POWER, np.random.default_rng(0))
+    verdicts = [planner.feasible_or_none(c, feats) is not None for c in cands]
+    assert len(cands) >= 24 and any(verdicts) and not all(verdicts)
+    with pytest.raises(ConfigError, match=r"sampler must be one of \['faces', 'cloud'\]"):
+        HeuristicPlanner(sampler="mesh")
 
 
 def test_no_feasible_candidate_is_its_own_error(box_observation) -> None:
