@@ -136,7 +136,7 @@ def write_rows(
         ex = extras(planned)
         ex["lift_success"] = np.array([r["lift_success"] for r in planned], dtype=np.bool_)
         ex["type_match"] = np.array([r["type_match"] for r in planned], dtype=np.bool_)
-        ex["face"] = np.array([r["face"] for r in planned], dtype="<U8")
+        ex["face"] = np.array([r["face"] for r in planned], dtype="<U16")
         dataset = GraspDataset(
             theta=np.stack([r["theta"] for r in planned]),
             planned_type=np.array([r["grasp_type"] for r in planned], dtype=np.int64),

@@ -484,12 +484,12 @@ class _LearnedPlanner:
         ``candidates`` grasps of the start types (:meth:`HeuristicPlanner.cloud_candidates`,
         from a generator seeded by the points, so an observation always gets the same ones),
         ranked by the MAP objective at each (the lowest first), checked against the perceived
-        scene in that order (at most the heuristic's ``max_checks``); the first ``optimise``
+        scene in that order; the first ``optimise``
         feasible ones (``restarts`` when every start is optimised), best first. Remembered per
         perception result, model and type, so a repeated request reuses them.
 
         Raises:
-            NoFeasiblePlanError: None of the checked ones is feasible.
+            NoFeasiblePlanError: None of them is feasible.
         """
         key = ("sampled", feats, model, o.tobytes(), grasp_type)
         from grasp_type_bench.planners.errors import NoFeasiblePlanError
@@ -539,11 +539,19 @@ class _LearnedPlanner:
         wanted = self.restarts if self.optimise is None else min(self.optimise, self.restarts)
         chosen: list[np.ndarray] = []
         faces: list[str] = []
-        # at most the heuristic's ``max_checks`` of them are checked (16: measured on the
-        # validation objects, the same successes as checking all, a shorter tail of plan times)
-        for i in ranked[: self._heuristic.config.max_checks]:
-            if self._heuristic.feasible_or_none(cands[i], feats) is not None:
-                chosen.append(thetas[i])
+        # once one is found, at most the heuristic's ``max_checks`` are checked in all (a
+        # shorter tail of plan times; the successes of checking on, on the validation objects)
+        for k, i in enumerate(ranked):
+            if chosen and k >= self._heuristic.config.max_checks:
+                break
+            plan = self._heuristic.feasible_or_none(cands[i], feats)
+            if plan is not None:
+                chosen.append(
+                    np.asarray(
+                        theta_from_world(plan.palm_pose, plan.preshape, feats.frame),
+                        dtype=np.float64,
+                    )
+                )
                 faces.append(f"{cands[i].grasp_type.label}:{cands[i].diagnostics['face']}")
                 if len(chosen) >= wanted:
                     break

@@ -490,10 +490,17 @@ class HeuristicPlanner:
     def feasible_or_none(self, plan: GraspPlan, features: Features) -> GraspPlan | None:
         """Any plan for this view (e.g. a sampled grasp) when it passes the perceived-scene
         check (the hand's clearance from the box and the table, then reach and the arm's
-        collisions), else None. It is not moved back to clear the box, as the face grasps are:
-        a sampled grasp moved back closes on air (measured: more ``no_contact`` trials)."""
+        collisions), else None. A power grasp is first moved back along its approach axis by the
+        smallest standoff step with which the hand clears the box, as the face grasps are (it
+        wraps the object: on a large one, whose box holds handles and rims, none clears as
+        sampled); a precision grasp is not (moved back, its pinch point leaves the object and it
+        closes on air: measured, more ``no_contact`` trials)."""
         box = features.table_box if self.config.box_fit == "upright" else features.box
         box = box.world_aligned()
+        if plan.grasp_type == GraspType.POWER:
+            plan, cleared = self._clear(plan, box)
+            if not cleared:
+                return None
         if not self._check(plan, box, hand_only=True).ok:
             return None
         if self._checker.arm and not self._check(plan, box, skip_hand=True).ok:

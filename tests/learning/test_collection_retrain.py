@@ -45,7 +45,7 @@ from grasp_type_bench.planners import make_planner  # noqa: E402
 #: Trials of the bundled model's collection (seed 0): index -> success, per type.
 TRIALS = {
     "precision": {**dict.fromkeys((1, 2, 3, 5, 9, 10), False), 0: True, 4: True, 6: True},
-    "power": {**dict.fromkeys((3, 6, 7, 10, 12, 13), False), 0: True, 1: True, 2: True},
+    "power": {**dict.fromkeys((3, 6, 7, 9, 10, 12), False), 0: True, 1: True, 2: True},
 }
 
 
