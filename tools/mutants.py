@@ -459,7 +459,7 @@ MUTANTS: tuple[Mutant, ...] = (
         'key = ("starts", feats, np.asarray(camera, dtype=np.float64).tobytes(), n)',
         (
             "tests/learning/test_learning_planner.py::"
-            "test_the_other_type_of_an_observation_reuses_its_starts_and_plans_as_a_fresh_planner",
+            "test_a_repeated_observation_reuses_its_starts_and_plans_as_a_fresh_planner",
         ),
         "the remembered feasible starts of one grasp type are reused for the other",
     ),
@@ -470,9 +470,20 @@ MUTANTS: tuple[Mutant, ...] = (
         "        pass",
         (
             "tests/learning/test_learning_planner.py::"
-            "test_the_other_type_of_an_observation_reuses_its_starts_and_plans_as_a_fresh_planner",
+            "test_a_repeated_observation_reuses_its_starts_and_plans_as_a_fresh_planner",
         ),
         "starts remembered for one env are reused after binding another",
+    ),
+    Mutant(
+        "K4",
+        "learning/planner.py",
+        "        lam = self.inference.prior_weight\n        score = ",
+        "        lam = 0.0\n        score = ",
+        (
+            "tests/learning/test_learning_planner.py::"
+            "test_sampled_starts_are_the_best_feasible_by_the_objective",
+        ),
+        "sampled grasps ranked by the predicted success alone, not by the MAP objective",
     ),
 )
 

@@ -86,11 +86,11 @@ class HeuristicConfig:
         sampler: What :meth:`~grasp_type_bench.planners.HeuristicPlanner.sample` (data
             collection) draws from. ``"faces"`` (default): the noisy grasp on a random box face.
             ``"cloud"``: top and side grasps sampled around the perceived points, with
-            preshapes over wide ranges (:func:`~grasp_type_bench.planners.candidates.
-            sample_candidates`, the oracle's first stage on the perceived cloud instead of the
-            true mesh), each moved back until the hand clears the box, the first feasible one
-            taken (the learned planners' ``starts="sampler"`` proposes from the same
-            distribution).
+            preshapes over wide ranges (:meth:`~grasp_type_bench.planners.HeuristicPlanner.
+            cloud_candidates`: the oracle's first sampling stage on the perceived cloud instead
+            of the true mesh), the first feasible one taken (power grasps moved back until the
+            hand clears the box, precision grasps as sampled); the learned planners' sampled
+            starts come from the same distribution. Only with ``rule="feasible"``.
     """
 
     precision_standoff: float = 0.06
