@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from grasp_type_bench._linalg import eigh3, matmul, norm
+from grasp_type_bench._linalg import cross3, eigh3, matmul, norm
 from grasp_type_bench.perception.errors import PerceptionInputError
 
 __all__ = ["ObjectFrame", "OrientedBox", "object_frame", "oriented_box"]
@@ -126,8 +126,12 @@ class OrientedBox:
         Axis 2 is the box axis most parallel to world z, signed to point up; axis 0 is the one of
         the other two most parallel to world x, signed to point along +x; axis 1 = axis 2 × axis 0
         completes the right-handed frame. Extents are permuted with the axes; the box (centre,
-        corners) is unchanged.
+        corners) is unchanged. Computed once per box (the planners' checks ask for it per
+        candidate; the box is immutable).
         """
+        cached = self.__dict__.get("_world_aligned")
+        if cached is not None:
+            return cached  # type: ignore[no-any-return]
         rot = self.rotation
         k_z = int(np.argmax(np.abs(rot[2])))
         rest = [k for k in range(3) if k != k_z]
@@ -135,9 +139,11 @@ class OrientedBox:
         k_y = next(k for k in rest if k != k_x)
         z = rot[:, k_z] * (1.0 if rot[2, k_z] >= 0 else -1.0)
         x = rot[:, k_x] * (1.0 if rot[0, k_x] >= 0 else -1.0)
-        y = np.cross(z, x)
+        y = cross3(z, x)
         extents = self.extents[[k_x, k_y, k_z]]
-        return OrientedBox(self.center, np.stack([x, y, z], axis=1), extents)
+        out = OrientedBox(self.center, np.stack([x, y, z], axis=1), extents)
+        object.__setattr__(self, "_world_aligned", out)
+        return out
 
 
 def object_frame(points: np.ndarray, toward: np.ndarray) -> ObjectFrame:
