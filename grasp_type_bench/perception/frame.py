@@ -131,7 +131,7 @@ class OrientedBox:
         """
         cached = self.__dict__.get("_world_aligned")
         if cached is not None:
-            return cached  # type: ignore[no-any-return]
+            return cached
         rot = self.rotation
         k_z = int(np.argmax(np.abs(rot[2])))
         rest = [k for k in range(3) if k != k_z]
