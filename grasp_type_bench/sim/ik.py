@@ -94,7 +94,13 @@ class ArmIK:
         self._model = kinematic
         self._data = mujoco.MjData(kinematic)
         self._qadr = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
-        self._dofs = np.array([model.joint(j).dofadr[0] for j in C.ARM_JOINTS])
+        dofs = np.array([model.joint(j).dofadr[0] for j in C.ARM_JOINTS])
+        # a slice reads the same Jacobian columns as the index array, without its copy
+        contiguous = bool(np.all(np.diff(dofs) == 1))
+        self._dofs: slice | np.ndarray = (
+            slice(int(dofs[0]), int(dofs[-1]) + 1) if contiguous else dofs
+        )
+        self._n_dofs = len(dofs)
         self._site = model.site(C.PALM_SITE).id
         self._limits = C.arm_joint_limits()
         self._pos_tol, self._rot_tol, self._max_steps = pos_tol, rot_tol, max_steps
@@ -140,12 +146,15 @@ class ArmIK:
         target (in place); True when the error norm fell below the tolerance."""
         model, data, dofs = self._model, self._data, self._dofs
         jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-        jac = np.zeros((6, len(dofs)))
+        jac = np.zeros((6, self._n_dofs))
         err, site_quat, neg, err_quat = np.zeros(6), np.zeros(4), np.zeros(4), np.zeros(4)
-        jjt, y, step = np.zeros((6, 6)), np.zeros(6), np.zeros(len(dofs))
+        jjt, y, step = np.zeros((6, 6)), np.zeros(6), np.zeros(self._n_dofs)
         update = np.zeros(model.nv)
         site = data.site(self._site)
-        mujoco.mj_fwdPosition(model, data)
+        # what mj_jacSite reads (frames, then subtree coms and dof axes): mj_fwdPosition's
+        # inertia, factorisation and (disabled) collision stages are not needed
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
         for _ in range(self._max_steps):
             err[:3] = pos - site.xpos
             mujoco.mju_mat2Quat(site_quat, site.xmat)
@@ -159,10 +168,10 @@ class ArmIK:
             jac[:3], jac[3:] = jacp[:, dofs], jacr[:, dofs]
             mujoco.mju_mulMatMatT(jjt, jac, jac)
             if err_norm > _REG_THRESHOLD:
-                jjt[np.diag_indices(6)] += _REG_STRENGTH
+                jjt.flat[::7] += _REG_STRENGTH  # the diagonal
             if mujoco.mju_cholFactor(jjt, 1e-12) < 6:  # singular (no damping): minimal damping
                 mujoco.mju_mulMatMatT(jjt, jac, jac)
-                jjt[np.diag_indices(6)] += 1e-9
+                jjt.flat[::7] += 1e-9
                 mujoco.mju_cholFactor(jjt, 0.0)
             mujoco.mju_cholSolve(y, jjt, err)
             mujoco.mju_mulMatTVec(step, jac, y)
@@ -173,7 +182,8 @@ class ArmIK:
                 mujoco.mju_scl(step, step, _MAX_UPDATE_NORM / update_norm)
             update[dofs] = step
             mujoco.mj_integratePos(model, data.qpos, update, 1.0)
-            mujoco.mj_fwdPosition(model, data)
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
         return False
 
     def solve(
