@@ -53,9 +53,9 @@ INFERENCE_MODES: tuple[str, ...] = ("feasible", "paper")
 #: successful ones, docs/learning.md) or ``"objective"`` (the lowest f, MAP over the starts).
 SELECT_RULES: tuple[str, ...] = ("probability", "objective")
 #: Where the learned planners' starts come from (mode "feasible"): ``"heuristic"`` (the
-#: feasible heuristic's box-face grasps) or ``"sampler"`` (grasps sampled around the perceived
-#: points, :func:`~grasp_type_bench.planners.candidates.sample_candidates`, ranked by the
-#: model's predicted success and checked in that order).
+#: feasible heuristic's box-face grasps), ``"sampler"`` (grasps sampled around the perceived
+#: points, :meth:`HeuristicPlanner.cloud_candidates`, ranked by the MAP objective and checked in
+#: that order) or ``"both"`` (the heuristic's followed by the sampler's).
 START_SOURCES: tuple[str, ...] = ("heuristic", "sampler", "both")
 #: Shares of the step from the start to the MAP result tried, in order, until one is
 #: feasible (0: the start itself, feasible by construction).
@@ -156,6 +156,15 @@ class _Memo:
 
     def clear(self) -> None:
         self._entries.clear()
+
+
+def _merged_verdicts(errors: list[Any]) -> dict[str, int]:
+    """The summed verdict counts of several ``NoFeasiblePlanError``s."""
+    verdicts: dict[str, int] = {}
+    for error in errors:
+        for k, v in error.verdicts.items():
+            verdicts[k] = verdicts.get(k, 0) + v
+    return verdicts
 
 
 def _same_arrays(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> bool:
@@ -371,13 +380,6 @@ class _LearnedPlanner:
             raise value
         return value
 
-    def _initial_theta(
-        self, feats: Any, camera: np.ndarray, grasp_type: GraspType
-    ) -> tuple[np.ndarray, str]:
-        """The first starting configuration and its face (the heuristic's plan)."""
-        thetas, faces = self._initial_thetas(feats, camera, grasp_type)
-        return thetas[0], faces[0]
-
     def _initial_thetas(
         self,
         feats: Any,
@@ -431,10 +433,7 @@ class _LearnedPlanner:
             except NoFeasiblePlanError as exc:
                 errors.append(exc)
         if not thetas:
-            verdicts: dict[str, int] = {}
-            for error in errors:
-                for k, v in error.verdicts.items():
-                    verdicts[k] = verdicts.get(k, 0) + v
+            verdicts = _merged_verdicts(errors)
             raise NoFeasiblePlanError(
                 f"planner {self.name!r}: no feasible starting grasp ({verdicts})", verdicts
             )
@@ -465,10 +464,7 @@ class _LearnedPlanner:
         plans = [p for group in zip_longest(*found) for p in group if p is not None]
         plans = plans[: self.restarts]
         if not plans:
-            verdicts: dict[str, int] = {}
-            for error in errors:
-                for k, v in error.verdicts.items():
-                    verdicts[k] = verdicts.get(k, 0) + v
+            verdicts = _merged_verdicts(errors)
             raise NoFeasiblePlanError(
                 f"planner {self.name!r}: the heuristic found no feasible starting grasp "
                 f"({verdicts})",
@@ -484,8 +480,8 @@ class _LearnedPlanner:
         ``candidates`` grasps of the start types (:meth:`HeuristicPlanner.cloud_candidates`,
         from a generator seeded by the points, so an observation always gets the same ones),
         ranked by the MAP objective at each (the lowest first), checked against the perceived
-        scene in that order; the first ``optimise``
-        feasible ones (``restarts`` when every start is optimised), best first. Remembered per
+        scene in that order; the first ``optimise`` feasible ones (``restarts`` when every start
+        is optimised), best first. Remembered per
         perception result, model and type, so a repeated request reuses them.
 
         Raises:

@@ -66,8 +66,11 @@ def fingertips_in_palm(preshape: np.ndarray) -> dict[str, np.ndarray]:
     preshape (8,) [rad] with every other joint at 0, as the hand stands at the pre-grasp."""
     model, data = _hand_kinematics()
     adr, palm, tips = _kinematics_indices()
+    joints = np.asarray(preshape, dtype=np.float64)
+    if joints.shape != adr.shape:  # an assignment would broadcast a wrong length
+        raise ValueError(f"preshape must have shape {adr.shape}, got {joints.shape}")
     data.qpos[:] = model.qpos0
-    data.qpos[adr] = np.asarray(preshape, dtype=np.float64)
+    data.qpos[adr] = joints
     mujoco.mj_kinematics(model, data)
     origin = data.site_xpos[palm]
     xmat = data.site_xmat[palm]
