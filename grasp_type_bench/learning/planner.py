@@ -57,6 +57,10 @@ SELECT_RULES: tuple[str, ...] = ("probability", "objective")
 #: points, :meth:`HeuristicPlanner.cloud_candidates`, ranked by the MAP objective and checked in
 #: that order) or ``"both"`` (the heuristic's followed by the sampler's).
 START_SOURCES: tuple[str, ...] = ("heuristic", "sampler", "both")
+#: Values of ``start_types``: the requested type and the other one (``"both"``), the requested
+#: type alone (``"requested"``), or the requested type's heuristic grasps and, when it has
+#: none, the other type's (``"fallback"``; the sampled grasps stay of the requested type).
+START_TYPES: tuple[str, ...] = ("both", "requested", "fallback")
 #: Shares of the step from the start to the MAP result tried, in order, until one is
 #: feasible (0: the start itself, feasible by construction).
 _PULLBACK: tuple[float, ...] = (1.0, 0.5, 0.25, 0.0)
@@ -185,8 +189,9 @@ class _LearnedPlanner:
     #: bundled models collected with the cloud sampler (docs/learning.md, "Planners")
     version = "1.3.0"
     #: ``start_types`` when none is given: the type-aware models start from their own type's
-    #: grasps, the type-free model (which has no type) from both types'
-    default_start_types = "requested"
+    #: grasps (from the other type's when their own has no feasible face grasp), the type-free
+    #: model (which has no type) from both types'
+    default_start_types = "fallback"
     supported_types: tuple[GraspType, ...] = (GraspType.PRECISION, GraspType.POWER)
 
     def __init__(
@@ -248,10 +253,10 @@ class _LearnedPlanner:
             )
         if start_types is None:
             start_types = self.default_start_types
-        if start_types not in ("both", "requested"):
+        if start_types not in START_TYPES:
             raise ConfigError(
                 f"planner {self.name!r}: start_types {start_types!r} unknown; valid: "
-                "['both', 'requested']"
+                f"{list(START_TYPES)}"
             )
         self.starts = starts
         self.n_candidates = candidates
@@ -395,8 +400,10 @@ class _LearnedPlanner:
         the best feasible grasps sampled around the perceived points (``"sampler"``:
         :meth:`_sampled_starts`), or the heuristic's followed by the sampler's (``"both"``).
         The start types are ``grasp_type`` and the other type (``start_types="both"``: the
-        model, not the heuristic's type rule, decides which works) or ``grasp_type`` alone
-        (``"requested"``). Mode "paper": the heuristic's grasp of ``grasp_type`` on the face
+        model, not the heuristic's type rule, decides which works), ``grasp_type`` alone
+        (``"requested"``), or ``grasp_type`` alone unless the heuristic has no feasible grasp
+        of it, and then the other type's heuristic grasps and sampled grasps of both types
+        (``"fallback"``). Mode "paper": the heuristic's grasp of ``grasp_type`` on the face
         closest to the camera.
 
         Raises:
@@ -412,7 +419,9 @@ class _LearnedPlanner:
         thetas: list[np.ndarray] = []
         faces: list[str] = []
         errors: list[NoFeasiblePlanError] = []
+        sampled_types = tuple(self._start_types(grasp_type))
         if self.starts in ("heuristic", "both"):
+            plans: list[GraspPlan] = []
             try:
                 plans = self._heuristic_starts(feats, camera, grasp_type)
                 thetas += [
@@ -424,10 +433,15 @@ class _LearnedPlanner:
                 faces += [str(p.diagnostics.get("face", "")) for p in plans]
             except NoFeasiblePlanError as exc:
                 errors.append(exc)
+            if self.start_types == "fallback" and not any(
+                p.grasp_type == grasp_type for p in plans
+            ):
+                # the requested type has no feasible face grasp here: sample both types too
+                sampled_types = (grasp_type, *(t for t in GraspType if t != grasp_type))
         if self.starts in ("sampler", "both"):
             assert model is not None and o is not None
             try:
-                sampled, sampled_faces = self._sampled_starts(feats, model, o, grasp_type)
+                sampled, sampled_faces = self._sampled_starts(feats, model, o, sampled_types)
                 thetas += sampled
                 faces += sampled_faces
             except NoFeasiblePlanError as exc:
@@ -440,7 +454,7 @@ class _LearnedPlanner:
         return thetas, faces
 
     def _start_types(self, grasp_type: GraspType) -> list[GraspType]:
-        if self.start_types == "requested":
+        if self.start_types in ("requested", "fallback"):
             return [grasp_type]
         return [grasp_type, *(t for t in GraspType if t != grasp_type)]
 
@@ -455,7 +469,12 @@ class _LearnedPlanner:
         per_type = -(-self.restarts // len(order))  # ceil
         found: list[list[Any]] = []
         errors = []
+        if self.start_types == "fallback":
+            # the requested type's grasps, or the other type's when it has none
+            order = order + [t for t in GraspType if t != grasp_type]
         for t in order:
+            if self.start_types == "fallback" and any(found):
+                break
             try:
                 found.append(self._feasible_starts(feats, camera, per_type, t))
             except NoFeasiblePlanError as exc:
@@ -473,32 +492,32 @@ class _LearnedPlanner:
         return plans
 
     def _sampled_starts(
-        self, feats: Any, model: Any, o: np.ndarray, grasp_type: GraspType
+        self, feats: Any, model: Any, o: np.ndarray, types: tuple[GraspType, ...]
     ) -> tuple[list[np.ndarray], list[str]]:
         """Starts sampled around the perceived points (``starts="sampler"`` or ``"both"``).
 
-        ``candidates`` grasps of the start types (:meth:`HeuristicPlanner.cloud_candidates`,
+        ``candidates`` grasps of ``types`` (:meth:`HeuristicPlanner.cloud_candidates`,
         from a generator seeded by the points, so an observation always gets the same ones),
         ranked by the MAP objective at each (the lowest first), checked against the perceived
         scene in that order; the first ``optimise`` feasible ones (``restarts`` when every start
-        is optimised), best first. Remembered per
-        perception result, model and type, so a repeated request reuses them.
+        is optimised), best first. Remembered per perception result, model and types, so a
+        repeated request reuses them.
 
         Raises:
             NoFeasiblePlanError: None of them is feasible.
         """
-        key = ("sampled", feats, model, o.tobytes(), grasp_type)
+        key = ("sampled", feats, model, o.tobytes(), types)
         from grasp_type_bench.planners.errors import NoFeasiblePlanError
 
         found = self._memo.get(
             key,
-            partial(self._rank_and_check, feats, model, o, grasp_type),
+            partial(self._rank_and_check, feats, model, o, types),
             remember=(NoFeasiblePlanError,),
         )
         return [t.copy() for t in found[0]], list(found[1])
 
     def _rank_and_check(
-        self, feats: Any, model: Any, o: np.ndarray, grasp_type: GraspType
+        self, feats: Any, model: Any, o: np.ndarray, types: tuple[GraspType, ...]
     ) -> tuple[list[np.ndarray], list[str]]:
         import zlib
 
@@ -507,7 +526,6 @@ class _LearnedPlanner:
 
         points = np.ascontiguousarray(feats.points, dtype=np.float64)
         rng = np.random.default_rng([zlib.crc32(points.tobytes()), len(points)])
-        types = self._start_types(grasp_type)
         per_type = -(-self.n_candidates // len(types))
         cands = []
         for t in types:
@@ -688,8 +706,13 @@ class TypeAwarePlanner(_LearnedPlanner):
             result chosen by ``select`` wins. ``"paper"``: the paper's inference (one start,
             the heuristic's literal grasp on the face closest to the camera; unbounded palm; no
             check).
-        restarts: Starting grasps (mode "feasible"): the feasible heuristic's first grasps of
-            each type, interleaved, the requested type's first (default 8).
+        restarts: The feasible heuristic's first grasps of the start types taken as starts
+            (mode "feasible"), interleaved, the requested type's first (default 4).
+        starts: Where the starts come from (:data:`START_SOURCES`; default ``"both"``: the
+            heuristic's grasps and the best ``optimise`` feasible sampled grasps).
+        candidates: Grasps sampled around the perceived points per request (default 64).
+        start_types: Which types' grasps start a request (:data:`START_TYPES`; type-aware
+            default ``"fallback"``, type-free ``"both"``).
         trust_position: Trust-region radius of the palm position [m] (None: unbounded).
         trust_rotation: Trust-region radius of each palm orientation angle [rad].
         select: How one result is chosen among the starts' (:data:`SELECT_RULES`).
@@ -698,14 +721,19 @@ class TypeAwarePlanner(_LearnedPlanner):
             :mod:`grasp_type_bench.learning.inference`).
         optimise: How many of the starts MAP runs from (mode "feasible"): the ``optimise`` with
             the highest predicted success at the start (ties: the earlier); None: every start.
-            Default 2 of 8: on 38 YCB objects outside the test set the same successes as
-            optimising all 8, at a third of the MAP runs (docs/learning.md, "Planners").
+            Default 2: on 38 YCB objects outside the test set the same successes as
+            optimising all the starts, at a third of the MAP runs (docs/learning.md,
+            "Planners").
 
     Raises:
         ModelNotFoundError: No model file. ModelFileError / ProtocolMismatchError: unusable model.
     """
 
     name = "type-aware"
+    #: 1.4.0: ``start_types="fallback"``: when the requested type has no feasible face grasp,
+    #: the other type's face grasps and sampled grasps of both types (1.3.0: ``"requested"``,
+    #: the requested type's only; docs/learning.md, "Planners")
+    version = "1.4.0"
 
     def plan(
         self, observation: Mapping[str, np.ndarray], grasp_type: GraspType | None = None

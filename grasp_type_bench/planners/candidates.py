@@ -171,21 +171,41 @@ class CandidateConfig:
 
 
 def _frame(approach: np.ndarray, fingers: np.ndarray) -> np.ndarray:
-    """Palm rotation (columns x = approach, y = thumb side, z = fingers)."""
-    x = approach / norm(approach)
-    z = fingers - matmul(fingers, x) * x
-    z /= norm(z)
-    return np.stack([x, cross3(z, x), z], axis=1)
+    """Palm rotation (columns x = approach, y = thumb side, z = fingers).
+
+    In Python floats, with the operations and the order of :func:`norm` and :func:`matmul`
+    (``0.0 + a0*b0 + a1*b1 + a2*b2``, how numpy sums three products): the same bits at a
+    fraction of their cost on 3-vectors (the sampler builds one frame per candidate)."""
+    a0, a1, a2 = (float(v) for v in approach)
+    f0, f1, f2 = (float(v) for v in fingers)
+    n = math.sqrt(0.0 + a0 * a0 + a1 * a1 + a2 * a2)
+    x0, x1, x2 = a0 / n, a1 / n, a2 / n
+    d = 0.0 + f0 * x0 + f1 * x1 + f2 * x2
+    z0, z1, z2 = f0 - d * x0, f1 - d * x1, f2 - d * x2
+    n = math.sqrt(0.0 + z0 * z0 + z1 * z1 + z2 * z2)
+    z0, z1, z2 = z0 / n, z1 / n, z2 / n
+    # y = z x x (cross3's products and differences)
+    y0, y1, y2 = z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0
+    return np.array([[x0, y0, z0], [x1, y1, z1], [x2, y2, z2]])
 
 
 def _surface_distance(points: np.ndarray, centre: np.ndarray, rot: np.ndarray) -> float | None:
     """How far in front of the palm centre (along palm x) the nearest object point under the
-    palm face lies [m], or None when no point is under it."""
-    rel = matmul(points - centre, rot)
-    under = (np.abs(rel[:, 1]) <= PALM_HALF_WIDTH) & (np.abs(rel[:, 2]) <= PALM_HALF_LENGTH)
+    palm face lies [m], or None when no point is under it.
+
+    ``(points - centre) @ rot`` column by column, as :func:`matmul` sums it (``0.0 + d0*r0k +
+    d1*r1k + d2*r2k``, elementwise): the same bits without its (N, 3, 3) products, and the
+    along-x column only for the points under the palm."""
+    d = points - centre
+    d0, d1, d2 = d[:, 0], d[:, 1], d[:, 2]
+    r = rot
+    across = 0.0 + d0 * r[0, 1] + d1 * r[1, 1] + d2 * r[2, 1]
+    along = 0.0 + d0 * r[0, 2] + d1 * r[1, 2] + d2 * r[2, 2]
+    under = (np.abs(across) <= PALM_HALF_WIDTH) & (np.abs(along) <= PALM_HALF_LENGTH)
     if not under.any():
         return None
-    return float(rel[under, 0].min())
+    ahead = 0.0 + d0[under] * r[0, 0] + d1[under] * r[1, 0] + d2[under] * r[2, 0]
+    return float(ahead.min())
 
 
 def _candidate(

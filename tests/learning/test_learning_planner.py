@@ -232,11 +232,48 @@ def test_start_sources_and_types(observation, model_files) -> None:
     assert any(f.startswith("precision:cloud:") for f in faces["type-free", "both"])
     for bad, match in (
         ({"starts": "random"}, r"starts 'random' unknown; valid: \['heuristic', 'sampler'"),
-        ({"start_types": "power"}, r"start_types 'power' unknown; valid: \['both', 'requested'\]"),
+        (
+            {"start_types": "power"},
+            r"start_types 'power' unknown; valid: \['both', 'requested', 'fallback'\]",
+        ),
         ({"candidates": 0}, "candidates must be an integer >= 1, got 0"),
     ):
         with pytest.raises(ConfigError, match=match):
             make_planner("type-aware", **kwargs, **bad)
+
+
+@pytest.mark.parametrize("own_type_feasible", [True, False])
+def test_fallback_starts_from_the_other_type_only_when_its_own_has_no_face_grasp(
+    observation, model_files, own_type_feasible
+) -> None:
+    from grasp_type_bench.planners.errors import NoFeasiblePlanError
+
+    planner = make_planner("type-aware", model_path=str(model_files["grids"]))
+    assert planner.start_types == "fallback"  # the type-aware default
+    heuristic_types, sampled_types = [], []
+    feasible_starts = planner._feasible_starts
+    cloud_candidates = planner._heuristic.cloud_candidates
+
+    def starts(feats, camera, n, grasp_type):
+        heuristic_types.append(grasp_type)
+        if grasp_type == GraspType.POWER and not own_type_feasible:
+            raise NoFeasiblePlanError("no feasible power grasp (test)", {"test": 1})
+        return feasible_starts(feats, camera, n, grasp_type)
+
+    def sampled(feats, n, grasp_type, rng):
+        sampled_types.append(grasp_type)
+        return cloud_candidates(feats, n, grasp_type, rng)
+
+    planner._feasible_starts = starts
+    planner._heuristic.cloud_candidates = sampled
+    plan = planner.plan(observation, grasp_type=GraspType.POWER)
+    assert plan.grasp_type == GraspType.POWER  # executed as requested, whatever its start
+    both = [GraspType.POWER, GraspType.PRECISION]
+    assert heuristic_types == ([GraspType.POWER] if own_type_feasible else both)
+    assert sampled_types == ([GraspType.POWER] if own_type_feasible else both)
+    faces = plan.diagnostics["init_face"]["power"]
+    if not own_type_feasible:  # the other type's face grasps, then the sampled ones
+        assert faces[0] in ("top", "+x", "-x", "+y", "-y")
 
 
 def test_sampled_starts_are_the_best_feasible_by_the_objective(observation, model_files) -> None:
@@ -256,7 +293,7 @@ def test_sampled_starts_are_the_best_feasible_by_the_objective(observation, mode
         return out
 
     planner._heuristic.feasible_or_none = spy
-    thetas, _ = planner._sampled_starts(feats, model, o, GraspType.PRECISION)
+    thetas, _ = planner._sampled_starts(feats, model, o, (GraspType.PRECISION,))
     values = [objective(model, o, theta, 0.5)[0] for theta, _ in checked]
     assert values == sorted(values)  # checked best first (the lowest objective)
     assert len(checked) <= planner._heuristic.config.max_checks
@@ -268,7 +305,7 @@ def test_sampled_starts_are_the_best_feasible_by_the_objective(observation, mode
         "type-aware", model_path=str(model_files["grids"]), starts="sampler", candidates=24
     )
     feats2, o2, _ = other._perceive({k: np.array(v, copy=True) for k, v in observation.items()})
-    again, _ = other._sampled_starts(feats2, model, o2, GraspType.PRECISION)
+    again, _ = other._sampled_starts(feats2, model, o2, (GraspType.PRECISION,))
     np.testing.assert_array_equal(np.stack(again), np.stack(thetas))
 
 
