@@ -555,10 +555,11 @@ class _LearnedPlanner:
         faces: list[str] = []
         # once one is found, at most the heuristic's ``max_checks`` are checked in all (a
         # shorter tail of plan times; the successes of checking on, on the validation objects)
+        verdicts: dict[str, int] = {}
         for k, i in enumerate(ranked):
             if chosen and k >= self._heuristic.config.max_checks:
                 break
-            plan = self._heuristic.feasible_or_none(cands[i], feats)
+            plan = self._heuristic.feasible_or_none(cands[i], feats, verdicts)
             if plan is not None:
                 chosen.append(
                     np.asarray(
@@ -571,7 +572,9 @@ class _LearnedPlanner:
                     break
         if not chosen:
             raise NoFeasiblePlanError(
-                f"planner {self.name!r}: none of {len(cands)} sampled grasps is feasible", {}
+                f"planner {self.name!r}: none of {len(cands)} sampled grasps is feasible "
+                f"({verdicts})",
+                verdicts,
             )
         return chosen, faces
 
@@ -732,7 +735,8 @@ class TypeAwarePlanner(_LearnedPlanner):
     name = "type-aware"
     #: 1.4.0: ``start_types="fallback"``: when the requested type has no feasible face grasp,
     #: the other type's face grasps and sampled grasps of both types (1.3.0: ``"requested"``,
-    #: the requested type's only; docs/learning.md, "Planners")
+    #: the requested type's only; docs/learning.md, "Planners"); a refusal counts the sampled
+    #: grasps' verdicts too
     version = "1.4.0"
 
     def plan(
@@ -785,6 +789,9 @@ class TypeFreePlanner(_LearnedPlanner):
     """
 
     name = "type-free"
+    #: 1.3.1: a refusal (``NoFeasiblePlanError``) counts the sampled grasps' verdicts too, not
+    #: only the heuristic's (the plans are those of 1.3.0)
+    version = "1.3.1"
     default_start_types = "both"
 
     def __init__(

@@ -487,25 +487,32 @@ class HeuristicPlanner:
             for cand in sample_candidates(points, table_z, grasp_type, rng, n, None, robot)
         ]
 
-    def feasible_or_none(self, plan: GraspPlan, features: Features) -> GraspPlan | None:
+    def feasible_or_none(
+        self, plan: GraspPlan, features: Features, verdicts: dict[str, int] | None = None
+    ) -> GraspPlan | None:
         """Any plan for this view (e.g. a sampled grasp) when it passes the perceived-scene
         check (the hand's clearance from the box and the table, then reach and the arm's
         collisions), else None. A power grasp is first moved back along its approach axis by the
         smallest standoff step with which the hand clears the box, as the face grasps are (it
         wraps the object: on a large one, whose box holds handles and rims, none clears as
         sampled); a precision grasp is not (moved back, its pinch point leaves the object and it
-        closes on air: measured, more ``no_contact`` trials)."""
+        closes on air: measured, more ``no_contact`` trials). ``verdicts``, when given, counts
+        the check's verdict (``feasible``, ``grasp_clearance``, ``unreachable``, ...), as the
+        heuristic's own search counts its candidates'."""
         box = features.table_box if self.config.box_fit == "upright" else features.box
         box = box.world_aligned()
+        reason = "feasible"
         if plan.grasp_type == GraspType.POWER:
             plan, cleared = self._clear(plan, box)
             if not cleared:
-                return None
-        if not self._check(plan, box, hand_only=True).ok:
-            return None
-        if self._checker.arm and not self._check(plan, box, skip_hand=True).ok:
-            return None
-        return plan
+                reason = "grasp_clearance"
+        if reason == "feasible":
+            reason = self._check(plan, box, hand_only=True).reason
+        if reason == "feasible" and self._checker.arm:
+            reason = self._check(plan, box, skip_hand=True).reason
+        if verdicts is not None:
+            verdicts[reason] = verdicts.get(reason, 0) + 1
+        return plan if reason == "feasible" else None
 
     def check_plan(self, plan: GraspPlan, features: Features) -> Any:
         """The perceived-scene verdict on any plan for this view (e.g. a learned planner's)."""

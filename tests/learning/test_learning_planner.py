@@ -287,8 +287,8 @@ def test_sampled_starts_are_the_best_feasible_by_the_objective(observation, mode
     checked = []
     feasible_or_none = planner._heuristic.feasible_or_none
 
-    def spy(plan, features):
-        out = feasible_or_none(plan, features)
+    def spy(plan, features, verdicts=None):
+        out = feasible_or_none(plan, features, verdicts)
         checked.append((theta_from_world(plan.palm_pose, plan.preshape, feats.frame), out))
         return out
 
@@ -307,6 +307,20 @@ def test_sampled_starts_are_the_best_feasible_by_the_objective(observation, mode
     feats2, o2, _ = other._perceive({k: np.array(v, copy=True) for k, v in observation.items()})
     again, _ = other._sampled_starts(feats2, model, o2, (GraspType.PRECISION,))
     np.testing.assert_array_equal(np.stack(again), np.stack(thetas))
+
+
+def test_a_refusal_counts_the_sampled_grasps_verdicts(observation, model_files) -> None:
+    from grasp_type_bench.planners.errors import NoFeasiblePlanError
+    from grasp_type_bench.sim.feasibility import Feasibility
+
+    planner = make_planner(
+        "type-aware", model_path=str(model_files["grids"]), starts="sampler", candidates=24
+    )
+    planner._heuristic._check = lambda *args, **kwargs: Feasibility("unreachable", "test")
+    with pytest.raises(NoFeasiblePlanError, match="no feasible starting grasp") as info:
+        planner.plan(observation, grasp_type=GraspType.PRECISION)
+    # every one of the 24 sampled precision grasps was checked, and its verdict counted
+    assert info.value.verdicts == {"unreachable": 24}
 
 
 def test_the_starts_are_screened_by_predicted_success_before_map(observation, model_files):

@@ -11,6 +11,7 @@ from grasp_type_bench.planners import HeuristicPlanner
 from grasp_type_bench.planners.errors import NoFeasiblePlanError
 from grasp_type_bench.planners.scene_check import PerceivedSceneChecker
 from grasp_type_bench.sim.constants import TABLE_TOP_Z
+from grasp_type_bench.sim.feasibility import FEASIBILITY_REASONS
 from grasp_type_bench.sim.poses import quat_to_matrix
 from grasp_type_bench.sim.scripted import palm_quat
 
@@ -93,8 +94,12 @@ def test_cloud_samples_are_feasible_grasps_around_the_perceived_points(
     # the candidates themselves are unchecked: some collide with the box or the table
     feats = planner.features(bottle)
     cands = planner.cloud_candidates(feats, 32, GraspType.POWER, np.random.default_rng(0))
-    verdicts = [planner.feasible_or_none(c, feats) is not None for c in cands]
+    counts: dict[str, int] = {}
+    verdicts = [planner.feasible_or_none(c, feats, counts) is not None for c in cands]
     assert len(cands) >= 24 and any(verdicts) and not all(verdicts)
+    # each check's verdict is counted, as the heuristic's own search counts them
+    assert sum(counts.values()) == len(cands) and counts["feasible"] == sum(verdicts)
+    assert set(counts) <= set(FEASIBILITY_REASONS)
     with pytest.raises(ConfigError, match=r"sampler must be one of \['faces', 'cloud'\]"):
         HeuristicPlanner(sampler="mesh")
 
