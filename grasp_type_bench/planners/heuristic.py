@@ -506,6 +506,10 @@ class HeuristicPlanner:
             plan, cleared = self._clear(plan, box)
             if not cleared:
                 reason = "grasp_clearance"
+        elif not self._scene_checker().clears(plan.palm_pose, plan.preshape, box):
+            # the full check's last test alone, with early exits: most sampled precision grasps
+            # fail it, at a fraction of the approach path's cost
+            reason = "grasp_clearance"
         if reason == "feasible":
             reason = self._check(plan, box, hand_only=True).reason
         if reason == "feasible" and self._checker.arm:

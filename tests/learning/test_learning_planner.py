@@ -316,6 +316,8 @@ def test_a_refusal_counts_the_sampled_grasps_verdicts(observation, model_files) 
     planner = make_planner(
         "type-aware", model_path=str(model_files["grids"]), starts="sampler", candidates=24
     )
+    # every grasp clears the box at its grasp pose and none is reachable
+    planner._heuristic._scene_checker().clears = lambda *args, **kwargs: True
     planner._heuristic._check = lambda *args, **kwargs: Feasibility("unreachable", "test")
     with pytest.raises(NoFeasiblePlanError, match="no feasible starting grasp") as info:
         planner.plan(observation, grasp_type=GraspType.PRECISION)

@@ -100,6 +100,12 @@ def test_cloud_samples_are_feasible_grasps_around_the_perceived_points(
     # each check's verdict is counted, as the heuristic's own search counts them
     assert sum(counts.values()) == len(cands) and counts["feasible"] == sum(verdicts)
     assert set(counts) <= set(FEASIBILITY_REASONS)
+    # a precision grasp is tested for its clearance at the grasp pose first: the same verdict
+    # on feasibility as the full check (whose last test that is)
+    pinches = planner.cloud_candidates(feats, 32, GraspType.PRECISION, np.random.default_rng(1))
+    quick = [planner.feasible_or_none(c, feats) is not None for c in pinches]
+    assert quick == [planner.check_plan(c, feats).ok for c in pinches]
+    assert any(quick) and not all(quick)
     with pytest.raises(ConfigError, match=r"sampler must be one of \['faces', 'cloud'\]"):
         HeuristicPlanner(sampler="mesh")
 
