@@ -43,17 +43,9 @@ STAGES = ("_perceive", "_heuristic_starts", "_rank_and_check", "_optimise")
 
 def _observations(protocol: Any, object_ids: list[str]) -> list[tuple[str, int, dict]]:
     """Each (object, pose) of the protocol rendered once, as the benchmark renders it."""
-    from grasp_type_bench.bench import trial as T
+    from grasp_type_bench.bench import protocol_observations
 
-    out = []
-    for oid in object_ids:
-        env = T._get_env(protocol, oid)
-        for k in range(protocol.poses_per_object):
-            obs, _ = T._observe(env, oid, protocol.pose_seed(oid, k))
-            out.append((oid, k, {name: np.array(obs[name]) for name in obs}))
-        env.close()
-        T._ENVS.clear()
-    return out
+    return list(protocol_observations(protocol, object_ids))
 
 
 def _timed(stages: dict[str, float]) -> Callable[[], None]:
@@ -94,18 +86,15 @@ def main() -> int:
     p.add_argument("--json", default=None, help="write the results here")
     args = p.parse_args()
 
-    from grasp_type_bench.bench import trial as T
-    from grasp_type_bench.bench.object_sets import resolve_object_set
+    from grasp_type_bench.bench import env_execution_protocol
     from grasp_type_bench.bench.protocol import get_protocol
+    from grasp_type_bench.bench.runner import resolve_object_ids
     from grasp_type_bench.errors import GraspTypeBenchError
     from grasp_type_bench.grasp_types import parse_grasp_type
     from grasp_type_bench.planners import make_planner
 
     protocol = get_protocol(args.protocol)
-    if args.objects:
-        ids = args.objects.split(",")
-    else:
-        ids = list(protocol.object_ids or resolve_object_set(protocol.object_set))
+    ids = args.objects.split(",") if args.objects else list(resolve_object_ids(protocol))
     kwargs_by_name = json.loads(args.planner_kwargs)
     names = args.planners.split(",")
     t0 = time.perf_counter()
@@ -115,7 +104,7 @@ def main() -> int:
         f"{time.perf_counter() - t0:.1f} s; {platform.processor() or platform.machine()}, "
         f"load {os.getloadavg()[0]:.2f}"
     )
-    execution = T.env_execution_protocol(protocol)
+    execution = env_execution_protocol(protocol)
     results: dict[str, Any] = {}
     for name in names:
         times: dict[str, list[float]] = defaultdict(list)

@@ -31,6 +31,8 @@ _EXPORTS: dict[str, str] = {
     "render": "formats",
     "write_report": "report",
     "synthetic_trial": "synthetic",
+    "protocol_observations": "trial",
+    "env_execution_protocol": "trial",
     "BenchmarkRunError": "errors",
     "ProtocolMismatchError": "errors",
     "RecordSchemaError": "errors",

@@ -23,7 +23,7 @@ import hashlib
 import json
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -36,7 +36,14 @@ from grasp_type_bench.errors import GraspTypeBenchError, InvalidActionError, Seg
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.planners.errors import NoFeasiblePlanError
 
-__all__ = ["outcome_fields", "run_trial", "run_trial_in", "warm_up"]
+__all__ = [
+    "env_execution_protocol",
+    "outcome_fields",
+    "protocol_observations",
+    "run_trial",
+    "run_trial_in",
+    "warm_up",
+]
 
 _ENVS: dict[str, gym.Env] = {}
 _PLANNERS: dict[str, tuple[Any, dict[str, Any]]] = {}
@@ -161,6 +168,49 @@ def _observe(
     # the trials of one pose share one render; the reset itself is repeated in full, so each
     # trial (and a privileged planner's ground truth) starts from the identical, fresh state
     return env.reset(seed=pose_seed, options={"object": object_id, "reuse_observation": True})
+
+
+def protocol_observations(
+    protocol: BenchmarkProtocol | str,
+    object_ids: Sequence[str] | None = None,
+    poses: Sequence[int] | None = None,
+) -> Iterator[tuple[str, int, dict[str, np.ndarray]]]:
+    """The observations a planner gets in a benchmark run of ``protocol``, pose by pose.
+
+    For each object (the protocol's, or ``object_ids``) and each pose index (every one of the
+    protocol's, or ``poses``): ``(object_id, pose_index, observation)``, rendered in an env with
+    the protocol's settings and reset with the pose's seed, as the runner renders it, so a
+    planner gets the inputs of its benchmark trials (the same bytes). For timing or debugging a
+    planner outside the runner (``benchmarks/bench_planning.py``). One env for the whole
+    iteration, closed at its end; the arrays are copies.
+
+    Raises:
+        ConfigError: A pose index outside the protocol's range.
+        UnknownProtocolError: No protocol of that name.
+    """
+    from grasp_type_bench.bench.protocol import get_protocol
+    from grasp_type_bench.bench.runner import resolve_object_ids
+    from grasp_type_bench.errors import ConfigError
+
+    proto = get_protocol(protocol) if isinstance(protocol, str) else protocol
+    ids = list(object_ids) if object_ids is not None else list(resolve_object_ids(proto))
+    indices = list(range(proto.poses_per_object)) if poses is None else [int(k) for k in poses]
+    bad = [k for k in indices if not 0 <= k < proto.poses_per_object]
+    if bad:
+        raise ConfigError(
+            f"pose index {bad[0]} is outside protocol {proto.name!r}'s poses "
+            f"0..{proto.poses_per_object - 1}"
+        )
+    if not ids:
+        return
+    env = gym.make(proto.env_id, object_ids=ids, final_observation="initial", **_env_kwargs(proto))
+    try:
+        for oid in ids:
+            for k in indices:
+                obs, _ = _observe(env, oid, proto.pose_seed(oid, k))
+                yield oid, k, {name: np.array(value) for name, value in obs.items()}
+    finally:
+        env.close()
 
 
 def _asset_hashes(env: gym.Env, object_id: str) -> dict[str, str]:

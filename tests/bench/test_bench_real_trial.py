@@ -81,3 +81,34 @@ def test_a_plan_outside_the_action_space_is_the_planners_failed_trial() -> None:
     assert record.failure_reason == "planning_failed" and not record.success
     assert "is outside the workspace" in record.diagnostics["error"]
     assert record.planned_type == "precision" and record.diagnostics["plan"]["theta"]
+
+
+def test_protocol_observations_are_what_the_trials_planner_sees() -> None:
+    import numpy as np
+
+    from grasp_type_bench.bench import env_execution_protocol, protocol_observations
+    from grasp_type_bench.errors import ConfigError
+    from grasp_type_bench.grasp_types import GraspType
+    from grasp_type_bench.planners import make_planner
+
+    protocol = get_protocol("smoke")
+    oid = protocol.object_ids[0]
+    record = run_trial(make_task(protocol, "heuristic", "power", oid, 0, 0))
+    [(got, k, obs)] = list(protocol_observations(protocol, [oid], [0]))
+    assert (got, k) == (oid, 0) and {"depth", "intrinsics", "camera_pose"} <= set(obs)
+    # the same planner, seed and settings plan the trial's action from it, to the bit
+    planner = make_planner("heuristic")
+    planner.bind_env(env_execution_protocol(protocol))
+    planner.reset(seed=record["planner_seed"])
+    plan = planner.plan(obs, GraspType.POWER)
+    action = record["diagnostics"]["action"]
+    assert plan.palm_pose.tolist() == action["palm_pose"]
+    assert plan.preshape.tolist() == action["preshape"]
+    # every pose of every object by default; a pose outside the protocol is refused
+    assert [(o, p) for o, p, _ in protocol_observations("smoke")] == [
+        (o, p) for o in protocol.object_ids for p in range(protocol.poses_per_object)
+    ]
+    again = dict(next(iter(protocol_observations(protocol, [oid], [0])))[2])
+    np.testing.assert_array_equal(again["depth"], obs["depth"])
+    with pytest.raises(ConfigError, match="pose index 5 is outside protocol 'smoke'"):
+        list(protocol_observations(protocol, [oid], [5]))
