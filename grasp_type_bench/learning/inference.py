@@ -23,6 +23,7 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.special import expit
 
+from grasp_type_bench._linalg import matmul
 from grasp_type_bench.errors import ConfigError
 from grasp_type_bench.grasp_types import GraspType, parse_grasp_type
 from grasp_type_bench.learning.dataset import FEATURE_DIM, THETA_DIM
@@ -163,10 +164,19 @@ def objective(
     -log sigma(z) is evaluated as logaddexp(0, -z) and its derivative as -sigma(-z) w_theta, so
     neither overflows for large |z|.
     """
-    z = float(model.logit(features, theta))
+    return _objective_at(model, matmul(features, model.coef[:FEATURE_DIM]), theta, prior_weight)
+
+
+def _objective_at(
+    model: TypeGraspModel, visual: np.ndarray, theta: np.ndarray, prior_weight: float
+) -> tuple[float, np.ndarray]:
+    """:func:`objective` given o's part of the logit, ``w_o^T o'`` (the sums of
+    ``TypeGraspModel.logit`` in its order, so the same bits)."""
+    w_theta = model.coef[FEATURE_DIM:]
+    z = float(visual + matmul(theta, w_theta) + model.intercept)
     log_p, grad_log_p = model.log_prior_and_grad(theta)
     value = float(np.logaddexp(0.0, -z)) - prior_weight * log_p
-    grad = -float(expit(-z)) * model.coef[FEATURE_DIM:] - prior_weight * grad_log_p
+    grad = -float(expit(-z)) * w_theta - prior_weight * grad_log_p
     return value, grad
 
 
@@ -204,8 +214,9 @@ def infer_type(
         options = {"maxiter": config.max_iterations, "gtol": config.gtol, "ftol": config.ftol}
     else:
         method, options = "TNC", {"maxfun": config.max_iterations}
+    visual = matmul(feats, model.coef[:FEATURE_DIM])  # o's part of the logit, once a run
     res = minimize(
-        lambda t: objective(model, feats, t, lam),
+        lambda t: _objective_at(model, visual, t, lam),
         start,
         method=method,
         jac=True,
