@@ -58,8 +58,9 @@ SELECT_RULES: tuple[str, ...] = ("probability", "objective")
 #: that order) or ``"both"`` (the heuristic's followed by the sampler's).
 START_SOURCES: tuple[str, ...] = ("heuristic", "sampler", "both")
 #: Values of ``start_types``: the requested type and the other one (``"both"``), the requested
-#: type alone (``"requested"``), or the requested type's heuristic grasps and, when it has
-#: none, the other type's (``"fallback"``; the sampled grasps stay of the requested type).
+#: type alone (``"requested"``), or the requested type alone where the heuristic has a feasible
+#: grasp of it, else the other type's heuristic grasps and sampled grasps of both types
+#: (``"fallback"``).
 START_TYPES: tuple[str, ...] = ("both", "requested", "fallback")
 #: Shares of the step from the start to the MAP result tried, in order, until one is
 #: feasible (0: the start itself, feasible by construction).
