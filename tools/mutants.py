@@ -485,6 +485,39 @@ MUTANTS: tuple[Mutant, ...] = (
         ),
         "sampled grasps ranked by the predicted success alone, not by the MAP objective",
     ),
+    Mutant(
+        "K5",
+        "learning/planner.py",
+        "            order = order + [t for t in GraspType if t != grasp_type]",
+        "            order = order + []",
+        (
+            "tests/learning/test_learning_planner.py::"
+            "test_fallback_starts_from_the_other_type_only_when_its_own_has_no_face_grasp",
+        ),
+        "the fallback never takes the other type's face grasps",
+    ),
+    Mutant(
+        "K6",
+        "learning/planner.py",
+        "                sampled_types = (grasp_type, *(t for t in GraspType if t != grasp_type))",
+        "                sampled_types = (grasp_type,)",
+        (
+            "tests/learning/test_learning_planner.py::"
+            "test_fallback_starts_from_the_other_type_only_when_its_own_has_no_face_grasp",
+        ),
+        "the fallback samples the requested type only",
+    ),
+    Mutant(
+        "K7",
+        "learning/planner.py",
+        "            plan = self._heuristic.feasible_or_none(cands[i], feats, verdicts)",
+        "            plan = self._heuristic.feasible_or_none(cands[i], feats)",
+        (
+            "tests/learning/test_learning_planner.py::"
+            "test_a_refusal_counts_the_sampled_grasps_verdicts",
+        ),
+        "a refusal does not count the sampled grasps' verdicts",
+    ),
 )
 
 
