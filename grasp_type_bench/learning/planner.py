@@ -606,7 +606,10 @@ class _LearnedPlanner:
         predicted success wins (``select="objective"``: the lowest objective).
 
         Returns:
-            The chosen result (with the type ``gtype``) and what happened to each start.
+            The chosen result (with the type ``gtype``) and what happened to each optimised
+            start (``starts``: each one's index among ``thetas`` under ``start``; ``chosen``:
+            the index of the start the result came from, so ``init_face[chosen]`` is its
+            source).
         """
         from dataclasses import replace
 
@@ -614,14 +617,17 @@ class _LearnedPlanner:
         from grasp_type_bench.perception import theta_to_world
 
         best: InferenceResult | None = None
+        chosen = -1
         trace = []
+        indices = list(range(len(thetas)))
         if self.optimise is not None and len(thetas) > self.optimise:
             # screen the starts by the model's predicted success there; optimise the best few
             # (ties: the earlier start), in their original order
             probability = [float(model.success_probability(o, theta)) for theta in thetas]
             ranked = sorted(range(len(thetas)), key=lambda i: (-probability[i], i))
-            thetas = [thetas[i] for i in sorted(ranked[: self.optimise])]
-        for theta0 in thetas:
+            indices = sorted(ranked[: self.optimise])
+        for index in indices:
+            theta0 = thetas[index]
             lam = self.inference.prior_weight
             # the same model, features and start give the same MAP result (the type-free model
             # runs from the same starts for both requested types)
@@ -644,6 +650,7 @@ class _LearnedPlanner:
                 pulled = 1.0 - share
             trace.append(
                 {
+                    "start": index,
                     "objective": result.objective,
                     "success_probability": result.success_probability,
                     "iterations": result.n_iterations,
@@ -655,9 +662,9 @@ class _LearnedPlanner:
                 if self.select == "probability"
                 else result.objective < best.objective
             ):
-                best = result
+                best, chosen = result, index
         assert best is not None
-        return best, {"starts": trace}
+        return best, {"starts": trace, "chosen": chosen}
 
     def _plan_from(
         self,
@@ -737,7 +744,7 @@ class TypeAwarePlanner(_LearnedPlanner):
     #: 1.4.0: ``start_types="fallback"``: when the requested type has no feasible face grasp,
     #: the other type's face grasps and sampled grasps of both types (1.3.0: ``"requested"``,
     #: the requested type's only; docs/learning.md, "Planners"); a refusal counts the sampled
-    #: grasps' verdicts too
+    #: grasps' verdicts too, and the diagnostics name the start each result came from
     version = "1.4.0"
 
     def plan(
@@ -791,7 +798,8 @@ class TypeFreePlanner(_LearnedPlanner):
 
     name = "type-free"
     #: 1.3.1: a refusal (``NoFeasiblePlanError``) counts the sampled grasps' verdicts too, not
-    #: only the heuristic's (the plans are those of 1.3.0)
+    #: only the heuristic's, and the diagnostics name the start each result came from (the
+    #: plans are those of 1.3.0)
     version = "1.3.1"
     default_start_types = "both"
 

@@ -141,6 +141,12 @@ def test_feasible_mode_chooses_among_its_starts_by_the_select_rule(
     else:
         assert plan.diagnostics["objective"] == min(s["objective"] for s in starts)
     assert all(0.0 <= s["pulled"] <= 1.0 for s in starts)
+    # the diagnostics name the start the plan came from: its index among the starts
+    chosen = plan.diagnostics["starts"]["power"]["chosen"]
+    assert [s["start"] for s in starts] == [0, 1, 2, 3]
+    thetas, faces = planner._initial_thetas(*planner._perceive(observation)[::2], GraspType.POWER)
+    assert plan.diagnostics["theta_init"] == thetas[chosen].tolist()
+    assert len(plan.diagnostics["init_face"]["power"]) == len(thetas) == len(faces)
     with pytest.raises(ConfigError, match=r"select 'best' unknown; valid: \['probability'"):
         make_planner("type-aware", model_path=str(model_files["grids"]), select="best")
 
