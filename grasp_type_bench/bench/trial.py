@@ -198,8 +198,8 @@ def protocol_observations(
     bad = [k for k in indices if not 0 <= k < proto.poses_per_object]
     if bad:
         raise ConfigError(
-            f"pose index {bad[0]} is outside protocol {proto.name!r}'s poses "
-            f"0..{proto.poses_per_object - 1}"
+            f"pose index {bad[0]} is outside the poses 0..{proto.poses_per_object - 1} of "
+            f"protocol {proto.name!r}"
         )
     if not ids:
         return
