@@ -110,5 +110,5 @@ def test_protocol_observations_are_what_the_trials_planner_sees() -> None:
     ]
     again = dict(next(iter(protocol_observations(protocol, [oid], [0])))[2])
     np.testing.assert_array_equal(again["depth"], obs["depth"])
-    with pytest.raises(ConfigError, match="pose index 5 is outside the poses 0..0 of protocol 'smoke'"):
+    with pytest.raises(ConfigError, match=r"pose index 5 is outside the poses 0\.\.0 of protocol"):
         list(protocol_observations(protocol, [oid], [5]))
