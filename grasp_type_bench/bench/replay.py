@@ -99,23 +99,20 @@ def replay_trial(
         fps: Recorded frames per simulated second.
         view: :class:`~grasp_type_bench.envs.rendering.ViewCamera` fields (None: the default).
     """
-    import gymnasium as gym
 
-    from grasp_type_bench.bench.trial import _env_kwargs, _get_planner, is_privileged, run_trial_in
+    from grasp_type_bench.bench.trial import _get_planner, is_privileged, make_env, run_trial_in
 
     protocol = BenchmarkProtocol.from_dict(task["protocol"])
     planner, _identity = _get_planner(
         str(task["planner"]), task.get("planner_kwargs") or {}, task.get("planner_identity")
     )
-    env = gym.make(
-        protocol.env_id,
-        object_ids=[str(task["object_id"])],
-        final_observation="initial",
+    env = make_env(
+        protocol,
+        [str(task["object_id"])],
         privileged=is_privileged(planner),
         render_mode="rgb_array",
         render_fps=fps,
         render_camera=dict(view) if view is not None else None,
-        **_env_kwargs(protocol),
     )
     try:
         record = run_trial_in(env, task)

@@ -38,6 +38,7 @@ from grasp_type_bench.planners.errors import NoFeasiblePlanError
 
 __all__ = [
     "env_execution_protocol",
+    "make_env",
     "outcome_fields",
     "protocol_observations",
     "run_trial",
@@ -74,16 +75,21 @@ def _get_env(protocol: BenchmarkProtocol, object_id: str, privileged: bool = Fal
     key = json.dumps([protocol.env_id, kwargs, privileged], sort_keys=True)
     env = _ENVS.get(key)
     if env is None:
-        # the terminal observation is never read here: skip its render
-        env = gym.make(
-            protocol.env_id,
-            object_ids=[object_id],
-            final_observation="initial",
-            privileged=privileged,
-            **kwargs,
-        )
-        _ENVS[key] = env
+        env = _ENVS[key] = make_env(protocol, [object_id], privileged=privileged)
     return env
+
+
+def make_env(protocol: BenchmarkProtocol, object_ids: Sequence[str], **options: Any) -> gym.Env:
+    """An env with the protocol's settings, as the benchmark's trials run in (``options``: more
+    ``gym.make`` keyword arguments, e.g. ``privileged`` or a render mode). Its terminal
+    observation is not rendered: the trials never read it."""
+    return gym.make(
+        protocol.env_id,
+        object_ids=list(object_ids),
+        final_observation="initial",
+        **options,
+        **_env_kwargs(protocol),
+    )
 
 
 def warm_up() -> None:
@@ -203,7 +209,7 @@ def protocol_observations(
         )
     if not ids:
         return
-    env = gym.make(proto.env_id, object_ids=ids, final_observation="initial", **_env_kwargs(proto))
+    env = make_env(proto, ids)
     try:
         for oid in ids:
             for k in indices:
@@ -257,8 +263,8 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
 
 def run_trial_in(env: gym.Env | None, task: Mapping[str, Any]) -> dict[str, Any]:
     """:func:`run_trial` in ``env`` (None: this worker's env for the task's protocol). A given
-    env must be made with the protocol's env kwargs (``_env_kwargs``), ``object_ids`` holding
-    the task's object and ``privileged`` as the planner declares (:func:`is_privileged`); e.g.
+    env must be made by :func:`make_env` with ``object_ids`` holding the task's object and
+    ``privileged`` as the planner declares (:func:`is_privileged`); e.g.
     one that records the trial's frames (:mod:`grasp_type_bench.bench.replay`)."""
     start = time.perf_counter()
     protocol = _protocol(task)

@@ -184,8 +184,7 @@ def _frame(approach: np.ndarray, fingers: np.ndarray) -> np.ndarray:
     z0, z1, z2 = f0 - d * x0, f1 - d * x1, f2 - d * x2
     n = math.sqrt(0.0 + z0 * z0 + z1 * z1 + z2 * z2)
     z0, z1, z2 = z0 / n, z1 / n, z2 / n
-    # y = z x x (cross3's products and differences)
-    y0, y1, y2 = z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0
+    y0, y1, y2 = (float(v) for v in cross3((z0, z1, z2), (x0, x1, x2)))
     return np.array([[x0, y0, z0], [x1, y1, z1], [x2, y2, z2]])
 
 
